@@ -1,0 +1,471 @@
+//! The checked model: every name resolved, every value typed and in range, every expression
+//! lowered to scalar IR in the model's one [`Arena`]. Later stages (plan, JIT, engine) read
+//! only this, never the syntax tree.
+
+use super::expr::{Arena, Handle};
+use crate::lang::ast::Span;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    pub name: String,
+    pub value: f64,
+    /// An event changes it while running, so expressions read it instead of folding it.
+    pub mutable: bool,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Time {
+    pub dt: f64,
+    pub end: f64,
+    pub steps: u64,
+    pub frames: u64,
+    /// Steps between output frames.
+    pub every: u64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Domain {
+    pub x0: f64,
+    pub x1: f64,
+    pub y0: f64,
+    pub y1: f64,
+    pub dx: f64,
+    pub dy: f64,
+    pub nx: usize,
+    pub ny: usize,
+}
+
+impl Domain {
+    pub fn nodes(&self) -> usize {
+        self.nx * self.ny
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tissue {
+    None,
+    Load {
+        path: PathBuf,
+        cells: usize,
+        vertices: usize,
+    },
+    Circle {
+        radius: f64,
+        vertices: usize,
+    },
+    Hexagonal {
+        rows: usize,
+        cols: usize,
+        size: f64,
+    },
+}
+
+/// A random (or fixed) value drawn once per cell, at its birth.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distribution {
+    Constant(f64),
+    /// Mean and coefficient of variation; values above `max` are redrawn.
+    LogNormal {
+        mean: f64,
+        cv: f64,
+        max: Option<f64>,
+    },
+    /// Mean and standard deviation, redrawn outside `[min, max]`.
+    Normal {
+        mean: f64,
+        sd: f64,
+        min: Option<f64>,
+        max: Option<f64>,
+    },
+    Uniform {
+        min: f64,
+        max: f64,
+    },
+}
+
+impl Distribution {
+    pub fn mean(&self) -> f64 {
+        match *self {
+            Distribution::Constant(v) => v,
+            Distribution::LogNormal { mean, .. } | Distribution::Normal { mean, .. } => mean,
+            Distribution::Uniform { min, max } => 0.5 * (min + max),
+        }
+    }
+    /// The largest value a draw can take; for unbounded distributions the one-in-a-million
+    /// upper quantile (and `false`).
+    pub fn upper(&self) -> (f64, bool) {
+        // z with P(Z > z) = 1e-6 for the standard normal.
+        const Z: f64 = 4.753_424_308_822_899;
+        match *self {
+            Distribution::Constant(v) => (v, true),
+            Distribution::Uniform { max, .. } => (max, true),
+            Distribution::LogNormal { mean, cv, max } => match max {
+                Some(m) => (m, true),
+                None => {
+                    let s2 = (1.0 + cv * cv).ln();
+                    ((mean.ln() - 0.5 * s2 + Z * s2.sqrt()).exp(), false)
+                }
+            },
+            Distribution::Normal { mean, sd, max, .. } => match max {
+                Some(m) => (m, true),
+                None => (mean + Z * sd, false),
+            },
+        }
+    }
+    pub fn lower(&self) -> f64 {
+        match *self {
+            Distribution::Constant(v) => v,
+            Distribution::Uniform { min, .. } => min,
+            Distribution::LogNormal { .. } => 0.0,
+            Distribution::Normal { mean, sd, min, .. } => min.unwrap_or(mean - 4.753 * sd),
+        }
+    }
+}
+
+impl std::fmt::Display for Distribution {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Distribution::Constant(v) => write!(f, "{v}"),
+            Distribution::LogNormal { mean, cv, max } => {
+                write!(f, "lognormal(mean: {mean}, cv: {cv}")?;
+                if let Some(m) = max {
+                    write!(f, ", max: {m}")?;
+                }
+                write!(f, ")")
+            }
+            Distribution::Normal { mean, sd, min, max } => {
+                write!(f, "normal(mean: {mean}, sd: {sd}")?;
+                if let Some(m) = min {
+                    write!(f, ", min: {m}")?;
+                }
+                if let Some(m) = max {
+                    write!(f, ", max: {m}")?;
+                }
+                write!(f, ")")
+            }
+            Distribution::Uniform { min, max } => write!(f, "uniform(min: {min}, max: {max})"),
+        }
+    }
+}
+
+/// A per-cell attribute of the `cells` block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellAttrDef {
+    pub name: String,
+    pub init: CellValue,
+}
+
+/// The value of a coefficient inside a cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CellValue {
+    /// Drawn at the cell's birth.
+    Sampled(Distribution),
+    /// An expression of the cell's attributes (cell scope without species), re-evaluated as
+    /// the cell changes.
+    Expr(Handle),
+}
+
+/// A coefficient with a value inside cells and a background value outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coefficient {
+    pub name: String,
+    pub inside: CellValue,
+    pub outside: f64,
+    pub span: Span,
+}
+
+impl Coefficient {
+    pub fn is_uniform(&self) -> bool {
+        matches!(self.inside, CellValue::Sampled(Distribution::Constant(v)) if v == self.outside)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    West,
+    East,
+    South,
+    North,
+}
+
+impl Side {
+    pub const ALL: [Side; 4] = [Side::West, Side::East, Side::South, Side::North];
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::West => "west",
+            Side::East => "east",
+            Side::South => "south",
+            Side::North => "north",
+        }
+    }
+}
+
+/// A boundary condition; values are boundary-scope expressions (x, y, t, params).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Boundary {
+    ZeroFlux,
+    Dirichlet(Handle),
+    /// The outward normal derivative.
+    Neumann(Handle),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Species {
+    pub name: String,
+    pub diffusivity: Coefficient,
+    pub anisotropy: f64,
+    /// In the order of [`Side::ALL`].
+    pub boundaries: [Boundary; 4],
+    pub initial: Handle,
+    pub advection: bool,
+    pub reaction: Handle,
+    pub reaction_span: Option<Span>,
+    pub span: Span,
+}
+
+/// A rule's value: one scalar, or a vector as two scalars.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rule {
+    pub x: Handle,
+    pub y: Option<Handle>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CellRuleKind {
+    Acceleration,
+    Type,
+    GrowthRate,
+    MaxArea,
+    AreaStiffness,
+    LineTension,
+    Contractility,
+    BendingStiffness,
+}
+
+impl CellRuleKind {
+    pub const ALL: [CellRuleKind; 8] = [
+        CellRuleKind::Acceleration,
+        CellRuleKind::Type,
+        CellRuleKind::GrowthRate,
+        CellRuleKind::MaxArea,
+        CellRuleKind::AreaStiffness,
+        CellRuleKind::LineTension,
+        CellRuleKind::Contractility,
+        CellRuleKind::BendingStiffness,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            CellRuleKind::Acceleration => "acceleration",
+            CellRuleKind::Type => "type",
+            CellRuleKind::GrowthRate => "growth_rate",
+            CellRuleKind::MaxArea => "max_area",
+            CellRuleKind::AreaStiffness => "area_stiffness",
+            CellRuleKind::LineTension => "line_tension",
+            CellRuleKind::Contractility => "contractility",
+            CellRuleKind::BendingStiffness => "bending_stiffness",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PairRuleKind {
+    Adhesion,
+    Friction,
+}
+
+impl PairRuleKind {
+    pub const ALL: [PairRuleKind; 2] = [PairRuleKind::Adhesion, PairRuleKind::Friction];
+    pub fn name(self) -> &'static str {
+        match self {
+            PairRuleKind::Adhesion => "adhesion",
+            PairRuleKind::Friction => "friction",
+        }
+    }
+}
+
+/// The mechanical constants of physics.md, by readable name, with its defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mechanics {
+    pub values: Vec<(&'static str, f64)>,
+}
+
+/// (name, default, symbol in physics.md, what it is)
+pub const MECHANICS: &[(&str, f64, &str, &str)] = &[
+    ("area_stiffness", 1e5, "ka", "area elasticity"),
+    ("contractility", 1e4, "kl", "edge contractility"),
+    ("line_tension", 1e4, "gamma", "line tension"),
+    (
+        "shape_factor",
+        1.0,
+        "C",
+        "target shape factor of the contractility",
+    ),
+    ("bending_stiffness", 0.0, "kb", "bending stiffness"),
+    ("edge_gravity", 0.0, "gl", "gravity on edges"),
+    (
+        "density",
+        0.0,
+        "rho",
+        "fluid density (hydrostatics and drag)",
+    ),
+    (
+        "gravity",
+        0.0,
+        "g",
+        "gravitational acceleration (hydrostatics)",
+    ),
+    ("damping", 20.0, "cv", "viscous damping"),
+    ("drag", 0.0, "cd", "drag coefficient"),
+    ("edge_thickness", 0.01, "h", "edge thickness"),
+    ("hardening_zone", 0.01, "sh", "adhesion hardening zone"),
+    ("softening_zone", 0.01, "ss", "adhesion softening zone"),
+    ("repulsion_stiffness", 1e7, "kr", "contact repulsion"),
+    ("adhesion", 1e6, "kh", "adhesion stiffness"),
+    ("friction", 0.0, "mu", "Coulomb friction coefficient"),
+    ("collision_damping", 30.0, "cc", "collision damping"),
+    ("wall_stiffness", 1e7, "kd", "domain wall stiffness"),
+    ("max_edge_length", 0.2, "lmax", "remeshing: longest edge"),
+    ("min_edge_length", 0.02, "lmin", "remeshing: shortest edge"),
+    (
+        "growth_threshold",
+        0.8,
+        "beta",
+        "grow only while A > beta A0",
+    ),
+    ("min_area", 0.0, "Amin", "cells below this area are removed"),
+];
+
+impl Mechanics {
+    pub fn get(&self, name: &str) -> f64 {
+        self.values
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|&(_, v)| v)
+            .unwrap_or_else(|| panic!("unknown mechanics constant {name}"))
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiffusionScheme {
+    /// Forward Euler, as the seed's program.
+    Explicit,
+    /// Locally one-dimensional implicit splitting with a tridiagonal solve: stable for any dt.
+    Lod,
+    /// Alternating-direction implicit (Peaceman-Rachford).
+    Adi,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiffusionForm {
+    /// div(D grad c) with harmonic-mean face diffusivities.
+    Conservative,
+    /// D times the 5-point Laplacian (the seed's program).
+    Pointwise,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdvectionScheme {
+    Upwind,
+    VanLeer,
+    Minmod,
+    Central,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReactionScheme {
+    Explicit,
+    /// Exact exponential update of the linear decay part.
+    Exponential,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VelocityOutside {
+    Idw,
+    Bilinear,
+    Zero,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Numerics {
+    pub diffusion: DiffusionScheme,
+    pub diffusion_form: DiffusionForm,
+    pub advection: AdvectionScheme,
+    pub reaction: ReactionScheme,
+    /// The chemistry's own time step (the mechanics' dt if not set).
+    pub chemistry_dt: f64,
+    /// Whether an unstable explicit step may be split into stable sub-steps automatically.
+    pub substep: bool,
+    pub velocity_outside: VelocityOutside,
+    /// Cutoff radius of the exterior IDW velocity interpolation.
+    pub idw_radius: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Trigger {
+    At(f64),
+    /// Global-scope condition; the event fires the first time it holds.
+    When(Handle),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// Remove every cell for which the cell-scope condition holds (all cells if `None`).
+    Remove(Option<Handle>),
+    /// Give a mutable param a new value (a global-scope expression).
+    Set { param: u32, value: Handle },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    pub name: String,
+    pub trigger: Trigger,
+    pub actions: Vec<Action>,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    pub cells: Vec<String>,
+    pub grid: Vec<String>,
+}
+
+#[derive(Debug, Clone)]
+pub struct ModelIr {
+    pub name: String,
+    pub file: PathBuf,
+    pub arena: Arena,
+    pub params: Vec<Param>,
+    pub time: Time,
+    pub domain: Domain,
+    pub tissue: Tissue,
+    pub cell_types: Vec<String>,
+    /// `growth_rate` and `max_area` first, then the model's own attributes.
+    pub cell_attrs: Vec<CellAttrDef>,
+    pub kinetics: Vec<Coefficient>,
+    pub species: Vec<Species>,
+    /// Cell rules that the model sets; in the order of [`CellRuleKind::ALL`].
+    pub cell_rules: Vec<(CellRuleKind, Rule)>,
+    pub pair_rules: Vec<(PairRuleKind, Rule)>,
+    pub mechanics: Mechanics,
+    pub numerics: Numerics,
+    pub events: Vec<Event>,
+    pub output: Output,
+}
+
+impl ModelIr {
+    pub fn cell_rule(&self, kind: CellRuleKind) -> Option<&Rule> {
+        self.cell_rules
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, r)| r)
+    }
+    pub fn pair_rule(&self, kind: PairRuleKind) -> Option<&Rule> {
+        self.pair_rules
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, r)| r)
+    }
+}

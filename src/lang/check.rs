@@ -1,0 +1,3149 @@
+//! The checker: resolves every name in its scope, infers types, folds constants, validates
+//! values, and lowers the syntax tree to the typed [`ModelIr`]. It reports every problem it
+//! finds (not just the first) and never panics, whatever the input.
+
+use super::ast::{self, Expr, ExprKind, Ident, ItemKind, Setting, Span};
+use super::diagnostics::{Diagnostic, suggest};
+use super::parse;
+use crate::io::off;
+use crate::ir::expr::{Arena, BinOp, CellAttr, CellRef, Handle, Input, Ty, UnOp};
+use crate::ir::model::*;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// What the checker is told besides the model text.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// `--set NAME=VALUE`: replaces a param's defining expression.
+    pub overrides: Vec<(String, f64)>,
+}
+
+/// A checked model, or every error found. Warnings come either way.
+pub struct Checked {
+    pub ir: Option<ModelIr>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// Reads and checks a model file.
+pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diagnostic> {
+    let source = std::fs::read_to_string(path).map_err(|e| {
+        Diagnostic::error(
+            "pm::io",
+            format!(
+                "cannot read model file `{}`: {}",
+                path.display(),
+                io_reason(&e)
+            ),
+        )
+        .help("check the path; model files usually end in `.pm`")
+    })?;
+    let checked = check_source(&source, path, opts);
+    Ok((source, checked))
+}
+
+pub fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => e.to_string(),
+    }
+}
+
+/// Checks model text; `file` locates the files it loads (relative to its folder).
+pub fn check_source(source: &str, file: &Path, opts: &Options) -> Checked {
+    let ast = match parse::parse(source) {
+        Ok(ast) => ast,
+        Err(d) => {
+            return Checked {
+                ir: None,
+                diagnostics: vec![d],
+            };
+        }
+    };
+    let mut cx = Checker::new(file, opts);
+    let ir = cx.model(&ast);
+    let has_errors = cx.diags.iter().any(Diagnostic::is_error);
+    Checked {
+        ir: if has_errors { None } else { ir },
+        diagnostics: cx.diags,
+    }
+}
+
+/// Where an expression is evaluated, which decides the names it may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Scope {
+    /// Folded at check time: params, numbers, `pi`.
+    Const,
+    /// A grid node during the run (reactions).
+    Node,
+    /// A grid node at t = 0 (initial conditions).
+    Initial,
+    /// A point on the domain's edge (boundary values).
+    Boundary,
+    /// A cell's own attributes, no concentrations (kinetic and diffusivity values inside).
+    CellAttrs,
+    /// A cell, with its averaged concentrations and gradients (rules, removal conditions).
+    Cell,
+    /// A pair of cells in contact, `a` and `b`.
+    Pair,
+    /// The whole simulation (event conditions and `set` values).
+    Global,
+}
+
+impl Scope {
+    fn describe(self) -> &'static str {
+        match self {
+            Scope::Const => "a constant",
+            Scope::Node => "a reaction (evaluated at each grid node)",
+            Scope::Initial => "an initial condition (evaluated at each grid node at t = 0)",
+            Scope::Boundary => "a boundary value (evaluated along the domain's edge)",
+            Scope::CellAttrs => "a cell coefficient (evaluated per cell from its attributes)",
+            Scope::Cell => "a cell rule (evaluated per cell)",
+            Scope::Pair => "a contact rule (evaluated per pair of cells `a`, `b`)",
+            Scope::Global => "an event (evaluated once per step for the whole tissue)",
+        }
+    }
+}
+
+/// A typed value during lowering. Vectors are two scalars; cell types are their index.
+#[derive(Debug, Clone, Copy)]
+enum Val {
+    F(Handle),
+    V(Handle, Handle),
+    B(Handle),
+    T(Handle),
+    /// Already reported: suppresses follow-on errors.
+    Err,
+}
+
+impl Val {
+    fn kind(&self) -> &'static str {
+        match self {
+            Val::F(_) => "a number",
+            Val::V(..) => "a vector",
+            Val::B(_) => "a condition (true or false)",
+            Val::T(_) => "a cell type",
+            Val::Err => "an invalid value",
+        }
+    }
+}
+
+/// The per-cell attributes every cell has, besides those of the `cells` block.
+const BUILTIN_CELL_ATTRS: &[&str] = &[
+    "area",
+    "perimeter",
+    "type",
+    "index",
+    "age",
+    "centroid",
+    "phase",
+    "target_area",
+];
+
+const FUNCTIONS: &[&str] = &[
+    "exp", "log", "sqrt", "sin", "cos", "tanh", "abs", "floor", "pow", "min", "max", "hill",
+    "norm", "dot", "vec", "grad",
+];
+
+const RESERVED: &[&str] = &[
+    "x",
+    "y",
+    "t",
+    "pi",
+    "inside",
+    "cell",
+    "a",
+    "b",
+    "true",
+    "false",
+    "cell_count",
+];
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum NameKind {
+    Param(usize),
+    Species(usize),
+    Kinetic(usize),
+    CellType(usize),
+    CellAttr(usize),
+}
+
+struct Checker<'a> {
+    file: &'a Path,
+    opts: &'a Options,
+    diags: Vec<Diagnostic>,
+    arena: Arena,
+    names: HashMap<String, (NameKind, Span)>,
+    params: Vec<Param>,
+    /// Params defined so far (params may only use earlier ones).
+    params_ready: usize,
+    species_names: Vec<String>,
+    kinetic_names: Vec<String>,
+    cell_types: Vec<String>,
+    cell_attr_names: Vec<String>,
+}
+
+fn err(code: &'static str, msg: impl Into<String>) -> Diagnostic {
+    Diagnostic::error(code, msg)
+}
+
+impl<'a> Checker<'a> {
+    fn new(file: &'a Path, opts: &'a Options) -> Self {
+        Checker {
+            file,
+            opts,
+            diags: Vec::new(),
+            arena: Arena::new(),
+            names: HashMap::new(),
+            params: Vec::new(),
+            params_ready: 0,
+            species_names: Vec::new(),
+            kinetic_names: Vec::new(),
+            cell_types: Vec::new(),
+            cell_attr_names: Vec::new(),
+        }
+    }
+
+    fn report(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    // ---- declarations -------------------------------------------------------------------
+
+    fn declare(&mut self, id: &Ident, kind: NameKind) -> bool {
+        if RESERVED.contains(&id.name.as_str()) || FUNCTIONS.contains(&id.name.as_str()) {
+            self.report(
+                err(
+                    "pm::reserved-name",
+                    format!("`{}` is a built-in name and cannot be declared", id.name),
+                )
+                .at(id.span, "reserved")
+                .help("choose another name"),
+            );
+            return false;
+        }
+        if let Some((_, first)) = self.names.get(&id.name) {
+            let first = *first;
+            self.report(
+                err("pm::duplicate-name", format!("`{}` is declared twice", id.name))
+                    .at(id.span, "declared again here")
+                    .also(first, "first declared here")
+                    .help("every param, species, kinetic coefficient, cell type and cell attribute needs its own name"),
+            );
+            return false;
+        }
+        self.names.insert(id.name.clone(), (kind, id.span));
+        true
+    }
+
+    fn model(&mut self, m: &ast::Model) -> Option<ModelIr> {
+        let name = m.name.as_ref().map(|n| n.name.clone()).unwrap_or_else(|| {
+            self.file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "model".into())
+        });
+
+        // Blocks that may appear once.
+        let mut seen: HashMap<&'static str, Span> = HashMap::new();
+        for item in &m.items {
+            let key = match &item.kind {
+                ItemKind::Time(_) => "time",
+                ItemKind::Domain { .. } => "domain",
+                ItemKind::Tissue(_) => "tissue",
+                ItemKind::CellTypes(_) => "cell types",
+                ItemKind::Cells(_) => "cells",
+                ItemKind::Rules(_) => "rules",
+                ItemKind::Contact(_) => "contact",
+                ItemKind::Mechanics(_) => "mechanics",
+                ItemKind::Numerics(_) => "numerics",
+                ItemKind::Output { .. } => "output",
+                ItemKind::Unknown(id) => {
+                    let known = [
+                        "model",
+                        "param",
+                        "time",
+                        "domain",
+                        "tissue",
+                        "cell",
+                        "cells",
+                        "kinetic",
+                        "species",
+                        "rules",
+                        "contact",
+                        "mechanics",
+                        "numerics",
+                        "event",
+                        "output",
+                    ];
+                    let d = err("pm::unknown-block", format!("unknown block `{}`", id.name))
+                        .at(id.span, "not a block of the language")
+                        .help_opt(suggest(&id.name, &known, "the blocks are"));
+                    self.report(d);
+                    continue;
+                }
+                _ => continue,
+            };
+            if let Some(first) = seen.get(key) {
+                let first = *first;
+                self.report(
+                    err(
+                        "pm::duplicate-block",
+                        format!("the `{key}` block is given twice"),
+                    )
+                    .at(item.head, "given again here")
+                    .also(first, "first given here")
+                    .help(format!("merge the two `{key}` blocks into one")),
+                );
+            } else {
+                seen.insert(key, item.head);
+            }
+        }
+        let find = |pred: &dyn Fn(&ItemKind) -> bool| m.items.iter().find(|i| pred(&i.kind));
+
+        // Names first, so that every later expression can refer to any of them.
+        if let Some(item) = find(&|k| matches!(k, ItemKind::CellTypes(_))) {
+            if let ItemKind::CellTypes(ids) = &item.kind {
+                for id in ids {
+                    let i = self.cell_types.len();
+                    if self.declare(id, NameKind::CellType(i)) {
+                        self.cell_types.push(id.name.clone());
+                    }
+                }
+                if ids.is_empty() {
+                    self.report(
+                        err("pm::empty", "`cell types` lists no type")
+                            .at(item.span, "empty")
+                            .help("name the types, e.g. `cell types { founder, growing }`, or leave the block out"),
+                    );
+                }
+            }
+        }
+        if self.cell_types.is_empty() {
+            self.cell_types.push("cell".into());
+        }
+        let mutable = self.mutable_params(m);
+        for item in &m.items {
+            if let ItemKind::Param { name, .. } = &item.kind {
+                let i = self.params.len();
+                if self.declare(name, NameKind::Param(i)) {
+                    self.params.push(Param {
+                        name: name.name.clone(),
+                        value: f64::NAN,
+                        mutable: mutable.contains(&name.name),
+                        span: name.span,
+                    });
+                }
+            }
+        }
+        self.cell_attr_names = vec!["growth_rate".into(), "max_area".into()];
+        let mut cell_attrs = vec![
+            CellAttrDef {
+                name: "growth_rate".into(),
+                init: CellValue::Sampled(Distribution::LogNormal {
+                    mean: 1.0,
+                    cv: 0.3,
+                    max: None,
+                }),
+            },
+            CellAttrDef {
+                name: "max_area".into(),
+                init: CellValue::Sampled(Distribution::LogNormal {
+                    mean: std::f64::consts::PI,
+                    cv: 0.1,
+                    max: None,
+                }),
+            },
+        ];
+        let mut attr_given: HashMap<String, Span> = HashMap::new();
+        if let Some(item) = find(&|k| matches!(k, ItemKind::Cells(_))) {
+            if let ItemKind::Cells(defs) = &item.kind {
+                for def in defs {
+                    if BUILTIN_CELL_ATTRS.contains(&def.name.name.as_str()) {
+                        self.report(
+                            err(
+                                "pm::reserved-name",
+                                format!("`{}` is a built-in cell attribute", def.name.name),
+                            )
+                            .at(def.name.span, "computed by the engine, cannot be set here")
+                            .help("choose another name for your attribute"),
+                        );
+                        continue;
+                    }
+                    if let Some(first) = attr_given.get(&def.name.name) {
+                        let first = *first;
+                        self.report(
+                            err(
+                                "pm::duplicate-name",
+                                format!("cell attribute `{}` is defined twice", def.name.name),
+                            )
+                            .at(def.name.span, "defined again here")
+                            .also(first, "first defined here"),
+                        );
+                        continue;
+                    }
+                    attr_given.insert(def.name.name.clone(), def.name.span);
+                    let idx = match self
+                        .cell_attr_names
+                        .iter()
+                        .position(|n| *n == def.name.name)
+                    {
+                        Some(i) => i,
+                        None => {
+                            let i = self.cell_attr_names.len();
+                            if !self.declare(&def.name, NameKind::CellAttr(i)) {
+                                continue;
+                            }
+                            self.cell_attr_names.push(def.name.name.clone());
+                            cell_attrs.push(CellAttrDef {
+                                name: def.name.name.clone(),
+                                init: CellValue::Sampled(Distribution::Constant(0.0)),
+                            });
+                            i
+                        }
+                    };
+                    cell_attrs[idx].init = CellValue::Sampled(self.attr_value(def, false));
+                }
+            }
+        }
+        for item in &m.items {
+            match &item.kind {
+                ItemKind::Species { name, .. } => {
+                    let i = self.species_names.len();
+                    if self.declare(name, NameKind::Species(i)) {
+                        self.species_names.push(name.name.clone());
+                    }
+                }
+                ItemKind::Kinetic { name, .. } => {
+                    let i = self.kinetic_names.len();
+                    if self.declare(name, NameKind::Kinetic(i)) {
+                        self.kinetic_names.push(name.name.clone());
+                    }
+                }
+                _ => {}
+            }
+        }
+
+        // Params, in order, with `--set` overrides.
+        self.check_overrides();
+        for item in &m.items {
+            if let ItemKind::Param { name, value } = &item.kind {
+                let Some(i) = self.params.iter().position(|p| p.name == name.name) else {
+                    continue;
+                };
+                if self.params[i].span != name.span {
+                    continue; // a duplicate, already reported
+                }
+                let v = match self
+                    .opts
+                    .overrides
+                    .iter()
+                    .rev()
+                    .find(|(n, _)| *n == name.name)
+                {
+                    Some(&(_, v)) => v,
+                    None => {
+                        self.params_ready = i;
+                        self.const_expr(value, "a param").unwrap_or(f64::NAN)
+                    }
+                };
+                self.params[i].value = v;
+                self.params_ready = i + 1;
+            }
+        }
+        self.params_ready = self.params.len();
+
+        let time = self.time(
+            find(&|k| matches!(k, ItemKind::Time(_))),
+            find(&|k| matches!(k, ItemKind::Output { .. })),
+        );
+        let domain = self.domain(find(&|k| matches!(k, ItemKind::Domain { .. })));
+        let tissue = self.tissue(find(&|k| matches!(k, ItemKind::Tissue(_))), domain.as_ref());
+        let mechanics = self.mechanics(find(&|k| matches!(k, ItemKind::Mechanics(_))));
+        let numerics = self.numerics(find(&|k| matches!(k, ItemKind::Numerics(_))), time.as_ref());
+
+        let mut kinetics = Vec::new();
+        let mut species = Vec::new();
+        for item in &m.items {
+            match &item.kind {
+                ItemKind::Kinetic { name, value } => {
+                    if self.kinetic_names.contains(&name.name) {
+                        let (inside, outside) = self.region_value(value, false, name);
+                        kinetics.push(Coefficient {
+                            name: name.name.clone(),
+                            inside,
+                            outside,
+                            span: item.span,
+                        });
+                    }
+                }
+                ItemKind::Species { name, items } => {
+                    if self.species_names.contains(&name.name) {
+                        if let Some(s) = self.species(name, items, item.span) {
+                            species.push(s);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+
+        let cell_rules = self.cell_rules(find(&|k| matches!(k, ItemKind::Rules(_))));
+        let pair_rules = self.pair_rules(find(&|k| matches!(k, ItemKind::Contact(_))));
+        let events = self.events(m, time.as_ref());
+        let output = self.output(find(&|k| matches!(k, ItemKind::Output { .. })));
+
+        Some(ModelIr {
+            name,
+            file: self.file.to_path_buf(),
+            arena: std::mem::take(&mut self.arena),
+            params: self.params.clone(),
+            time: time?,
+            domain: domain?,
+            tissue: tissue?,
+            cell_types: self.cell_types.clone(),
+            cell_attrs,
+            kinetics,
+            species,
+            cell_rules,
+            pair_rules,
+            mechanics,
+            numerics: numerics?,
+            events,
+            output,
+        })
+    }
+
+    fn mutable_params(&self, m: &ast::Model) -> Vec<String> {
+        let mut v = Vec::new();
+        for item in &m.items {
+            if let ItemKind::Event { actions, .. } = &item.kind {
+                for a in actions {
+                    if let ast::Action::Set { param, .. } = a {
+                        v.push(param.name.clone());
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    fn check_overrides(&mut self) {
+        let names: Vec<String> = self.params.iter().map(|p| p.name.clone()).collect();
+        for (n, v) in &self.opts.overrides {
+            if !names.contains(n) {
+                let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+                let help = match suggest(n, &refs, "the params of this model are") {
+                    Some(h) => h,
+                    None if refs.is_empty() => {
+                        "this model declares no `param`; add `param NAME = value` to make a value settable".into()
+                    }
+                    None => "only `param` values can be set from the command line".into(),
+                };
+                self.report(
+                    err(
+                        "pm::unknown-param",
+                        format!("--set {n}={v}: this model has no param `{n}`"),
+                    )
+                    .help(help),
+                );
+            } else if !v.is_finite() {
+                self.report(err(
+                    "pm::bad-value",
+                    format!("--set {n}={v}: the value must be a finite number"),
+                ));
+            }
+        }
+    }
+
+    // ---- settings blocks ----------------------------------------------------------------
+
+    /// Checks a block's keys against the allowed ones; reports unknown and repeated keys.
+    fn settings<'s>(
+        &mut self,
+        settings: &'s [Setting],
+        allowed: &[&str],
+        block: &str,
+    ) -> HashMap<String, &'s Setting> {
+        let mut map: HashMap<String, &Setting> = HashMap::new();
+        for s in settings {
+            if !allowed.contains(&s.key.name.as_str()) {
+                let d = err(
+                    "pm::unknown-setting",
+                    format!("`{}` is not a setting of `{block}`", s.key.name),
+                )
+                .at(s.key.span, "unknown setting")
+                .help_opt(suggest(
+                    &s.key.name,
+                    allowed,
+                    &format!("the settings of `{block}` are"),
+                ));
+                self.report(d);
+                continue;
+            }
+            if let Some(first) = map.get(&s.key.name) {
+                let first = first.key.span;
+                self.report(
+                    err(
+                        "pm::duplicate-setting",
+                        format!("`{}` is given twice in `{block}`", s.key.name),
+                    )
+                    .at(s.key.span, "given again here")
+                    .also(first, "first given here")
+                    .help("keep one of them"),
+                );
+                continue;
+            }
+            map.insert(s.key.name.clone(), s);
+        }
+        map
+    }
+
+    fn const_setting(&mut self, s: Option<&&Setting>) -> Option<(f64, Span)> {
+        let s = s?;
+        let v = self.const_expr(&s.value, &format!("`{}`", s.key.name))?;
+        Some((v, s.value.span))
+    }
+
+    fn positive(&mut self, v: Option<(f64, Span)>, what: &str, hint: &str) -> Option<f64> {
+        let (v, span) = v?;
+        if v > 0.0 {
+            Some(v)
+        } else {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!("{what} must be positive, but it is {v}"),
+                )
+                .at(span, "not positive")
+                .help(hint.to_string()),
+            );
+            None
+        }
+    }
+
+    fn whole(&mut self, v: Option<(f64, Span)>, what: &str) -> Option<u64> {
+        let (v, span) = v?;
+        if v >= 1.0 && v.fract() == 0.0 && v < 1e15 {
+            Some(v as u64)
+        } else {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!("{what} must be a whole number of at least 1, but it is {v}"),
+                )
+                .at(span, "not a positive whole number"),
+            );
+            None
+        }
+    }
+
+    fn time(&mut self, item: Option<&ast::Item>, output: Option<&ast::Item>) -> Option<Time> {
+        let Some(item) = item else {
+            self.report(
+                err("pm::missing-block", "the model has no `time` block")
+                    .help("add e.g. `time { dt = 1e-4; end = 10; frames = 100 }`"),
+            );
+            return None;
+        };
+        let ItemKind::Time(settings) = &item.kind else {
+            return None;
+        };
+        let s = self.settings(settings, &["dt", "end", "steps", "frames"], "time");
+        let dt = self.const_setting(s.get("dt"));
+        if s.get("dt").is_none() {
+            self.report(
+                err(
+                    "pm::missing-setting",
+                    "`time` does not set the time step `dt`",
+                )
+                .at(item.head, "in this block")
+                .help("add e.g. `dt = 1e-4`"),
+            );
+        }
+        let dt = self.positive(
+            dt,
+            "the time step `dt`",
+            "use a small positive time step, e.g. `dt = 1e-4`",
+        )?;
+        let end = self.const_setting(s.get("end"));
+        let steps_v = self.const_setting(s.get("steps"));
+        let steps = match (end, steps_v) {
+            (Some(_), Some(_)) => {
+                self.report(
+                    err("pm::conflict", "`time` sets both `end` and `steps`")
+                        .at(s["steps"].key.span, "one of the two")
+                        .also(s["end"].key.span, "")
+                        .help("give either the end time or the number of steps"),
+                );
+                return None;
+            }
+            (Some((e, span)), None) => {
+                if e <= 0.0 || !e.is_finite() {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("the end time must be positive, but it is {e}"),
+                        )
+                        .at(span, "not positive")
+                        .help("simulations run forward from t = 0, e.g. `end = 10`"),
+                    );
+                    return None;
+                }
+                let n = e / dt;
+                let r = n.round();
+                if (n - r).abs() > 1e-6 * r.max(1.0) || r < 1.0 {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("the end time {e} is not a whole number of time steps dt = {dt} ({n} steps)"),
+                        )
+                        .at(span, "not a multiple of dt")
+                        .help(format!("use `end = {}` or `steps = {}`", r.max(1.0) * dt, r.max(1.0))),
+                    );
+                    return None;
+                }
+                if r > 1e15 {
+                    self.report(
+                        err("pm::out-of-range", format!("{r} time steps are too many"))
+                            .at(span, "here"),
+                    );
+                    return None;
+                }
+                r as u64
+            }
+            (None, Some(_)) => self.whole(steps_v, "`steps`")?,
+            (None, None) => {
+                self.report(
+                    err(
+                        "pm::missing-setting",
+                        "`time` gives neither `end` nor `steps`",
+                    )
+                    .at(item.head, "in this block")
+                    .help("add e.g. `end = 10`"),
+                );
+                return None;
+            }
+        };
+        let frames = s.get("frames").and_then(|_| {
+            let v = self.const_setting(s.get("frames"));
+            self.whole(v, "`frames`")
+                .map(|f| (f, s["frames"].value.span))
+        });
+        let every = output.and_then(|o| match &o.kind {
+            ItemKind::Output { settings, .. } => settings.iter().find(|s| s.key.name == "every"),
+            _ => None,
+        });
+        let every = every.and_then(|e| {
+            let v = self
+                .const_expr(&e.value, "`every`")
+                .map(|v| (v, e.value.span));
+            self.whole(v, "`every`").map(|n| (n, e.value.span))
+        });
+        let (frames, every) = match (frames, every) {
+            (Some((f, fspan)), Some((e, espan))) => {
+                if f.checked_mul(e) != Some(steps) {
+                    self.report(
+                        err(
+                            "pm::conflict",
+                            format!("{f} frames every {e} steps do not make the {steps} steps of the run"),
+                        )
+                        .at(fspan, "frames")
+                        .also(espan, "every")
+                        .help("give only one of `time.frames` and `output.every`, or make frames x every = steps"),
+                    );
+                    return None;
+                }
+                (f, e)
+            }
+            (Some((f, span)), None) => {
+                if steps % f != 0 {
+                    self.report(
+                        err(
+                            "pm::conflict",
+                            format!("{steps} steps cannot be split into {f} equal frames"),
+                        )
+                        .at(span, "frames")
+                        .help("choose a number of frames that divides the number of steps"),
+                    );
+                    return None;
+                }
+                (f, steps / f)
+            }
+            (None, Some((e, _))) => (steps.div_ceil(e), e),
+            (None, None) => {
+                let f = if steps % 100 == 0 { 100 } else { 1 };
+                (f, steps / f)
+            }
+        };
+        Some(Time {
+            dt,
+            end: steps as f64 * dt,
+            steps,
+            frames,
+            every,
+        })
+    }
+
+    fn domain(&mut self, item: Option<&ast::Item>) -> Option<Domain> {
+        let Some(item) = item else {
+            self.report(
+                err("pm::missing-block", "the model has no `domain` block")
+                    .help("add e.g. `domain { x = -15 .. 15; y = -15 .. 15; dx = 0.3 }`"),
+            );
+            return None;
+        };
+        let ItemKind::Domain { ranges, settings } = &item.kind else {
+            return None;
+        };
+        let mut xr = None;
+        let mut yr = None;
+        for r in ranges {
+            let slot = match r.key.name.as_str() {
+                "x" => &mut xr,
+                "y" => &mut yr,
+                other => {
+                    let d = err(
+                        "pm::unknown-setting",
+                        format!("`{other}` is not a range of `domain`"),
+                    )
+                    .at(r.key.span, "unknown range")
+                    .help("the domain has the ranges `x = lo .. hi` and `y = lo .. hi`");
+                    self.report(d);
+                    continue;
+                }
+            };
+            if slot.is_some() {
+                self.report(
+                    err(
+                        "pm::duplicate-setting",
+                        format!("the `{}` range is given twice", r.key.name),
+                    )
+                    .at(r.key.span, "given again here"),
+                );
+                continue;
+            }
+            *slot = Some(r);
+        }
+        let s = self.settings(settings, &["dx", "dy"], "domain");
+        let mut ok = true;
+        let range =
+            |cx: &mut Self, r: Option<&ast::RangeSetting>, axis: &str| -> Option<(f64, f64)> {
+                let Some(r) = r else {
+                    cx.report(
+                        err(
+                            "pm::missing-setting",
+                            format!("`domain` does not give the {axis} range"),
+                        )
+                        .at(item.head, "in this block")
+                        .help(format!("add e.g. `{axis} = -15 .. 15`")),
+                    );
+                    return None;
+                };
+                let lo = cx.const_expr(&r.lo, "a domain bound");
+                let hi = cx.const_expr(&r.hi, "a domain bound");
+                let (lo, hi) = (lo?, hi?);
+                if hi <= lo {
+                    cx.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("the {axis} range {lo} .. {hi} is empty"),
+                        )
+                        .at(r.span, "the upper bound must exceed the lower")
+                        .help(format!(
+                            "write it as `{axis} = {} .. {}`",
+                            lo.min(hi),
+                            lo.max(hi).max(lo.min(hi) + 1.0)
+                        )),
+                    );
+                    return None;
+                }
+                Some((lo, hi))
+            };
+        let x = range(self, xr, "x");
+        let y = range(self, yr, "y");
+        if s.get("dx").is_none() {
+            self.report(
+                err(
+                    "pm::missing-setting",
+                    "`domain` does not set the grid spacing `dx`",
+                )
+                .at(item.head, "in this block")
+                .help("add e.g. `dx = 0.3`"),
+            );
+        }
+        let dxv = self.const_setting(s.get("dx"));
+        let dx = self.positive(
+            dxv,
+            "the grid spacing `dx`",
+            "use a positive spacing, e.g. `dx = 0.3`",
+        );
+        let dy = match s.get("dy") {
+            Some(_) => {
+                let v = self.const_setting(s.get("dy"));
+                self.positive(
+                    v,
+                    "the grid spacing `dy`",
+                    "use a positive spacing, or leave `dy` out to use `dx`",
+                )
+            }
+            None => dx,
+        };
+        let (x, y, dx, dy) = (x?, y?, dx?, dy?);
+        let mut count = |cx: &mut Self,
+                         (lo, hi): (f64, f64),
+                         h: f64,
+                         name: &str,
+                         span: Span|
+         -> usize {
+            let n = (hi - lo) / h;
+            let r = n.round();
+            if (n - r).abs() > 1e-6 * r.max(1.0) || r < 2.0 {
+                ok = false;
+                cx.report(
+                    err(
+                        "pm::out-of-range",
+                        format!("the domain's width {} is not a whole number of grid spacings {name} = {h} ({n:.4} spacings)", hi - lo),
+                    )
+                    .at(span, "does not divide the domain")
+                    .help(format!("use `{name} = {}` ({} spacings)", (hi - lo) / r.max(2.0), r.max(2.0))),
+                );
+                return 0;
+            }
+            r as usize + 1
+        };
+        let dx_span = s.get("dx").map(|s| s.value.span).unwrap_or(item.head);
+        let dy_span = s.get("dy").map(|s| s.value.span).unwrap_or(dx_span);
+        let nx = count(self, x, dx, "dx", dx_span);
+        let ny = count(self, y, dy, "dy", dy_span);
+        if !ok {
+            return None;
+        }
+        if (nx as f64) * (ny as f64) > 1e9 {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!("the grid of {nx} x {ny} nodes is too large"),
+                )
+                .at(dx_span, "too fine")
+                .help("use a coarser spacing"),
+            );
+            return None;
+        }
+        Some(Domain {
+            x0: x.0,
+            x1: x.1,
+            y0: y.0,
+            y1: y.1,
+            dx,
+            dy,
+            nx,
+            ny,
+        })
+    }
+
+    fn tissue(&mut self, item: Option<&ast::Item>, domain: Option<&Domain>) -> Option<Tissue> {
+        let Some(item) = item else {
+            return Some(Tissue::None);
+        };
+        let ItemKind::Tissue(source) = &item.kind else {
+            return None;
+        };
+        let Some(source) = source else {
+            self.report(
+                err("pm::missing-setting", "the `tissue` block is empty")
+                    .at(item.span, "empty")
+                    .help("write `load \"file.off\"`, `circle(radius: 1, vertices: 40)`, `hexagonal(rows: 4, cols: 4, size: 1)` or `none`"),
+            );
+            return None;
+        };
+        match source {
+            ast::TissueSource::None(_) => Some(Tissue::None),
+            ast::TissueSource::Load { path, span } => {
+                let base = self.file.parent().unwrap_or(Path::new(""));
+                let full: PathBuf = base.join(path);
+                match off::read_off(&full) {
+                    Ok((t, warnings)) => {
+                        for w in warnings {
+                            self.report(
+                                Diagnostic::warning(
+                                    "pm::tissue-file",
+                                    format!("{}:{}: {}", full.display(), w.line, w.message),
+                                )
+                                .at(*span, "in this file"),
+                            );
+                        }
+                        if let Some(d) = domain {
+                            let out =
+                                t.x.iter().zip(&t.y).position(|(&x, &y)| {
+                                    x < d.x0 || x > d.x1 || y < d.y0 || y > d.y1
+                                });
+                            if let Some(i) = out {
+                                self.report(
+                                    err(
+                                        "pm::tissue-outside",
+                                        format!(
+                                            "the tissue in `{}` reaches outside the domain: vertex ({}, {}) is not in {} .. {} x {} .. {}",
+                                            path, t.x[i], t.y[i], d.x0, d.x1, d.y0, d.y1
+                                        ),
+                                    )
+                                    .at(*span, "this tissue")
+                                    .help("enlarge the domain or move the tissue"),
+                                );
+                                return None;
+                            }
+                        }
+                        Some(Tissue::Load {
+                            path: full,
+                            cells: t.cell_count(),
+                            vertices: t.vertex_count(),
+                        })
+                    }
+                    Err(e) => {
+                        let missing = e.line == 0;
+                        let d = err("pm::tissue-file", e.to_string()).at(
+                            *span,
+                            if missing {
+                                "cannot be read"
+                            } else {
+                                "this file is invalid"
+                            },
+                        );
+                        let help = e.help.clone().or_else(|| {
+                            missing.then(|| {
+                                format!(
+                                    "the path is relative to the model file's folder `{}`",
+                                    base.display()
+                                )
+                            })
+                        });
+                        self.report(d.help_opt(help));
+                        None
+                    }
+                }
+            }
+            ast::TissueSource::Generator(call) => {
+                let gens = ["circle", "hexagonal"];
+                match call.name.name.as_str() {
+                    "circle" => {
+                        let a = self.const_args(call, &["radius", "vertices"], 2)?;
+                        let radius = self.positive(
+                            Some(a[0]),
+                            "the circle's radius",
+                            "e.g. `circle(radius: 1, vertices: 40)`",
+                        );
+                        let n = self.whole(Some(a[1]), "the circle's vertex count");
+                        let (radius, n) = (radius?, n?);
+                        if n < 3 {
+                            self.report(
+                                err("pm::out-of-range", "a circle needs at least 3 vertices")
+                                    .at(a[1].1, "too few"),
+                            );
+                            return None;
+                        }
+                        Some(Tissue::Circle {
+                            radius,
+                            vertices: n as usize,
+                        })
+                    }
+                    "hexagonal" => {
+                        let a = self.const_args(call, &["rows", "cols", "size"], 3)?;
+                        let rows = self.whole(Some(a[0]), "`rows`");
+                        let cols = self.whole(Some(a[1]), "`cols`");
+                        let size = self.positive(
+                            Some(a[2]),
+                            "the cell size",
+                            "the size is the hexagon's circumradius, e.g. `size: 1`",
+                        );
+                        Some(Tissue::Hexagonal {
+                            rows: rows? as usize,
+                            cols: cols? as usize,
+                            size: size?,
+                        })
+                    }
+                    other => {
+                        let d = err(
+                            "pm::unknown-name",
+                            format!("unknown tissue generator `{other}`"),
+                        )
+                        .at(call.name.span, "not a generator")
+                        .help_opt(suggest(
+                            other,
+                            &gens,
+                            "the generators are",
+                        ));
+                        self.report(d);
+                        None
+                    }
+                }
+            }
+        }
+    }
+
+    /// Constant arguments by name or position; all `n` are required.
+    fn const_args(
+        &mut self,
+        call: &ast::Call,
+        names: &[&str],
+        required: usize,
+    ) -> Option<Vec<(f64, Span)>> {
+        let vals = self.call_args(call, names)?;
+        let mut out = Vec::new();
+        for (i, v) in vals.into_iter().enumerate() {
+            match v {
+                Some(arg) => {
+                    let x = self.const_expr(&arg.value, &format!("`{}`", names[i]))?;
+                    out.push((x, arg.value.span));
+                }
+                None if i < required => {
+                    self.report(
+                        err(
+                            "pm::missing-argument",
+                            format!("`{}` needs the argument `{}`", call.name.name, names[i]),
+                        )
+                        .at(call.span, "incomplete")
+                        .help(format!(
+                            "the arguments of `{}` are: {}",
+                            call.name.name,
+                            names.join(", ")
+                        )),
+                    );
+                    return None;
+                }
+                None => out.push((f64::NAN, call.span)),
+            }
+        }
+        Some(out)
+    }
+
+    /// Matches a call's arguments (named or positional) to `names`.
+    fn call_args<'c>(
+        &mut self,
+        call: &'c ast::Call,
+        names: &[&str],
+    ) -> Option<Vec<Option<&'c ast::Arg>>> {
+        let mut slots: Vec<Option<&ast::Arg>> = vec![None; names.len()];
+        let mut ok = true;
+        for (pos, arg) in call.args.iter().enumerate() {
+            let i = match &arg.name {
+                Some(n) => match names.iter().position(|k| *k == n.name) {
+                    Some(i) => i,
+                    None => {
+                        let d = err(
+                            "pm::unknown-argument",
+                            format!("`{}` has no argument `{}`", call.name.name, n.name),
+                        )
+                        .at(n.span, "unknown argument")
+                        .help_opt(suggest(
+                            &n.name,
+                            names,
+                            &format!("the arguments of `{}` are", call.name.name),
+                        ));
+                        self.report(d);
+                        ok = false;
+                        continue;
+                    }
+                },
+                None => {
+                    if pos >= names.len() {
+                        self.report(
+                            err(
+                                "pm::too-many-arguments",
+                                format!(
+                                    "`{}` takes at most {} arguments",
+                                    call.name.name,
+                                    names.len()
+                                ),
+                            )
+                            .at(arg.span, "one too many")
+                            .help(format!(
+                                "the arguments of `{}` are: {}",
+                                call.name.name,
+                                names.join(", ")
+                            )),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    pos
+                }
+            };
+            if slots[i].is_some() {
+                self.report(
+                    err(
+                        "pm::duplicate-argument",
+                        format!("the argument `{}` is given twice", names[i]),
+                    )
+                    .at(arg.span, "again"),
+                );
+                ok = false;
+                continue;
+            }
+            slots[i] = Some(arg);
+        }
+        ok.then_some(slots)
+    }
+
+    fn mechanics(&mut self, item: Option<&ast::Item>) -> Mechanics {
+        let mut values: Vec<(&'static str, f64)> =
+            MECHANICS.iter().map(|&(n, v, _, _)| (n, v)).collect();
+        let Some(ast::Item {
+            kind: ItemKind::Mechanics(settings),
+            ..
+        }) = item
+        else {
+            return Mechanics { values };
+        };
+        let names: Vec<&str> = MECHANICS.iter().map(|m| m.0).collect();
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        let mut wall_given = false;
+        for s in settings {
+            let Some(idx) = names.iter().position(|n| *n == s.key.name) else {
+                let alias = MECHANICS.iter().find(|m| m.2 == s.key.name);
+                let help = match alias {
+                    Some(m) => Some(format!("the {} ({}) is written `{}`", m.3, m.2, m.0)),
+                    None => suggest(&s.key.name, &names, "the mechanics settings are"),
+                };
+                self.report(
+                    err(
+                        "pm::unknown-setting",
+                        format!("`{}` is not a setting of `mechanics`", s.key.name),
+                    )
+                    .at(s.key.span, "unknown setting")
+                    .help_opt(help),
+                );
+                continue;
+            };
+            if let Some(first) = seen.get(names[idx]) {
+                let first = *first;
+                self.report(
+                    err(
+                        "pm::duplicate-setting",
+                        format!("`{}` is given twice in `mechanics`", s.key.name),
+                    )
+                    .at(s.key.span, "given again here")
+                    .also(first, "first given here"),
+                );
+                continue;
+            }
+            seen.insert(names[idx], s.key.span);
+            if let Some(v) = self.const_expr(&s.value, &format!("`{}`", s.key.name)) {
+                if v < 0.0 || !v.is_finite() {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("`{}` must be zero or positive, but it is {v}", s.key.name),
+                        )
+                        .at(s.value.span, "negative")
+                        .help(format!("the default is {}", MECHANICS[idx].1)),
+                    );
+                    continue;
+                }
+                values[idx].1 = v;
+                wall_given |= names[idx] == "wall_stiffness";
+            }
+        }
+        // Walls default to the repulsion stiffness (physics.md: kd = kr).
+        if !wall_given {
+            let kr = values
+                .iter()
+                .find(|v| v.0 == "repulsion_stiffness")
+                .unwrap()
+                .1;
+            values
+                .iter_mut()
+                .find(|v| v.0 == "wall_stiffness")
+                .unwrap()
+                .1 = kr;
+        }
+        let get = |n: &str| values.iter().find(|v| v.0 == n).unwrap().1;
+        if get("min_edge_length") * 2.0 > get("max_edge_length") {
+            let span = seen
+                .get("min_edge_length")
+                .or(seen.get("max_edge_length"))
+                .copied()
+                .unwrap_or_default();
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!(
+                        "min_edge_length {} must be at most half of max_edge_length {}: remeshing would split and merge the same edges",
+                        get("min_edge_length"),
+                        get("max_edge_length")
+                    ),
+                )
+                .at(span, "here"),
+            );
+        }
+        if get("shape_factor") == 0.0 {
+            let span = seen.get("shape_factor").copied().unwrap_or_default();
+            self.report(err("pm::out-of-range", "shape_factor must be positive").at(span, "zero"));
+        }
+        Mechanics { values }
+    }
+
+    fn enum_setting<T: Copy>(
+        &mut self,
+        s: Option<&&Setting>,
+        choices: &[(&str, T)],
+        default: T,
+    ) -> T {
+        let Some(s) = s else { return default };
+        let names: Vec<&str> = choices.iter().map(|c| c.0).collect();
+        if let ExprKind::Name(id) = &s.value.kind {
+            if let Some(&(_, v)) = choices.iter().find(|c| c.0 == id.name) {
+                return v;
+            }
+        }
+        let shown = match &s.value.kind {
+            ExprKind::Name(id) => format!("`{}`", id.name),
+            _ => "this value".into(),
+        };
+        let key = &s.key.name;
+        let help = match &s.value.kind {
+            ExprKind::Name(id) => suggest(&id.name, &names, "allowed"),
+            _ => None,
+        }
+        .map(|h| {
+            if h.starts_with("did") {
+                format!("{h} (allowed: {})", names.join(", "))
+            } else {
+                h
+            }
+        })
+        .unwrap_or_else(|| format!("allowed: {}", names.join(", ")));
+        self.report(
+            err(
+                "pm::bad-choice",
+                format!("{shown} is not a choice for `{key}`"),
+            )
+            .at(s.value.span, "not allowed here")
+            .help(help),
+        );
+        default
+    }
+
+    fn numerics(&mut self, item: Option<&ast::Item>, time: Option<&Time>) -> Option<Numerics> {
+        let empty = Vec::new();
+        let settings = match item {
+            Some(ast::Item {
+                kind: ItemKind::Numerics(s),
+                ..
+            }) => s,
+            _ => &empty,
+        };
+        let s = self.settings(
+            settings,
+            &[
+                "diffusion",
+                "diffusion_form",
+                "advection",
+                "reaction",
+                "chemistry_dt",
+                "substep",
+                "velocity_outside",
+                "idw_radius",
+            ],
+            "numerics",
+        );
+        let diffusion = self.enum_setting(
+            s.get("diffusion"),
+            &[
+                ("explicit", DiffusionScheme::Explicit),
+                ("lod", DiffusionScheme::Lod),
+                ("adi", DiffusionScheme::Adi),
+            ],
+            DiffusionScheme::Explicit,
+        );
+        let diffusion_form = self.enum_setting(
+            s.get("diffusion_form"),
+            &[
+                ("conservative", DiffusionForm::Conservative),
+                ("pointwise", DiffusionForm::Pointwise),
+            ],
+            DiffusionForm::Conservative,
+        );
+        let advection = self.enum_setting(
+            s.get("advection"),
+            &[
+                ("upwind", AdvectionScheme::Upwind),
+                ("van_leer", AdvectionScheme::VanLeer),
+                ("minmod", AdvectionScheme::Minmod),
+                ("central", AdvectionScheme::Central),
+            ],
+            AdvectionScheme::VanLeer,
+        );
+        let reaction = self.enum_setting(
+            s.get("reaction"),
+            &[
+                ("explicit", ReactionScheme::Explicit),
+                ("exponential", ReactionScheme::Exponential),
+            ],
+            ReactionScheme::Explicit,
+        );
+        let substep = self.enum_setting(
+            s.get("substep"),
+            &[
+                ("on", true),
+                ("off", false),
+                ("true", true),
+                ("false", false),
+            ],
+            false,
+        );
+        let velocity_outside = self.enum_setting(
+            s.get("velocity_outside"),
+            &[
+                ("idw", VelocityOutside::Idw),
+                ("bilinear", VelocityOutside::Bilinear),
+                ("zero", VelocityOutside::Zero),
+            ],
+            VelocityOutside::Idw,
+        );
+        let idw_radius = match s.get("idw_radius") {
+            Some(_) => {
+                let v = self.const_setting(s.get("idw_radius"));
+                Some(self.positive(
+                    v,
+                    "`idw_radius`",
+                    "a cutoff radius in length units, e.g. `idw_radius = 7`",
+                )?)
+            }
+            None => None,
+        };
+        let dt = time?.dt;
+        let chemistry_dt = match s.get("chemistry_dt") {
+            Some(set) => {
+                let v = self.const_setting(Some(set));
+                let c = self.positive(v, "`chemistry_dt`", "e.g. `chemistry_dt = 1e-3`")?;
+                let ratio = if c >= dt { c / dt } else { dt / c };
+                if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("chemistry_dt = {c} is neither a whole multiple nor a whole fraction of dt = {dt}"),
+                        )
+                        .at(set.value.span, "here")
+                        .help(format!(
+                            "the chemistry steps N times per mechanics step or once every N steps: e.g. `chemistry_dt = {}` or `{}`",
+                            dt * ratio.round().max(1.0),
+                            dt / ratio.round().max(1.0)
+                        )),
+                    );
+                    return None;
+                }
+                c
+            }
+            None => dt,
+        };
+        Some(Numerics {
+            diffusion,
+            diffusion_form,
+            advection,
+            reaction,
+            chemistry_dt,
+            substep,
+            velocity_outside,
+            idw_radius,
+        })
+    }
+
+    fn output(&mut self, item: Option<&ast::Item>) -> Output {
+        let mut out = Output {
+            cells: vec!["area".into(), "type".into()],
+            grid: self.species_names.clone(),
+        };
+        let Some(ast::Item {
+            kind: ItemKind::Output { settings, lists },
+            ..
+        }) = item
+        else {
+            return out;
+        };
+        let _ = self.settings(settings, &["every"], "output");
+        let mut cell_fields: Vec<String> = [
+            "area",
+            "perimeter",
+            "type",
+            "index",
+            "age",
+            "phase",
+            "target_area",
+            "neighbours",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        cell_fields.extend(self.cell_attr_names.iter().cloned());
+        cell_fields.extend(self.species_names.iter().cloned());
+        cell_fields.extend(self.kinetic_names.iter().cloned());
+        let mut grid_fields: Vec<String> = self.species_names.clone();
+        grid_fields.extend(self.kinetic_names.iter().cloned());
+        grid_fields.extend(
+            ["parent", "inside", "velocity"]
+                .iter()
+                .map(|s| s.to_string()),
+        );
+        for s in self.species_names.clone() {
+            grid_fields.push(format!("diffusivity_{s}"));
+        }
+        let mut seen_list: HashMap<String, Span> = HashMap::new();
+        for l in lists {
+            let allowed = match l.key.name.as_str() {
+                "cells" => &cell_fields,
+                "grid" => &grid_fields,
+                other => {
+                    let d = err(
+                        "pm::unknown-setting",
+                        format!("`{other}` is not a setting of `output`"),
+                    )
+                    .at(l.key.span, "unknown setting")
+                    .help_opt(suggest(
+                        other,
+                        &["cells", "grid", "every"],
+                        "the settings of `output` are",
+                    ));
+                    self.report(d);
+                    continue;
+                }
+            };
+            if let Some(first) = seen_list.get(&l.key.name) {
+                let first = *first;
+                self.report(
+                    err(
+                        "pm::duplicate-setting",
+                        format!("`{}` is given twice in `output`", l.key.name),
+                    )
+                    .at(l.key.span, "given again here")
+                    .also(first, "first given here"),
+                );
+                continue;
+            }
+            seen_list.insert(l.key.name.clone(), l.key.span);
+            let refs: Vec<&str> = allowed.iter().map(String::as_str).collect();
+            let mut fields = Vec::new();
+            for f in &l.items {
+                if refs.contains(&f.name.as_str()) {
+                    if !fields.contains(&f.name) {
+                        fields.push(f.name.clone());
+                    }
+                } else {
+                    let d = err(
+                        "pm::unknown-name",
+                        format!("`{}` is not a {} output field", f.name, l.key.name),
+                    )
+                    .at(f.span, "unknown field")
+                    .help_opt(suggest(&f.name, &refs, "the fields are"));
+                    self.report(d);
+                }
+            }
+            if l.key.name == "cells" {
+                out.cells = fields;
+            } else {
+                out.grid = fields;
+            }
+        }
+        out
+    }
+
+    // ---- cells, kinetics, species ---------------------------------------------------------
+
+    /// A sampled attribute's distribution (or an assigned constant).
+    fn attr_value(&mut self, def: &ast::AttrDef, diffusivity: bool) -> Distribution {
+        match &def.value {
+            ast::AttrValue::Assigned(e) => {
+                Distribution::Constant(self.const_expr(e, "a cell attribute").unwrap_or(0.0))
+            }
+            ast::AttrValue::Sampled(call) => self
+                .distribution(call, diffusivity)
+                .unwrap_or(Distribution::Constant(0.0)),
+        }
+    }
+
+    fn distribution(&mut self, call: &ast::Call, diffusivity: bool) -> Option<Distribution> {
+        let dists = ["lognormal", "normal", "uniform", "constant"];
+        let bad = |cx: &mut Self, span: Span, msg: String, help: &str| {
+            cx.report(
+                err("pm::out-of-range", msg)
+                    .at(span, "here")
+                    .help(help.to_string()),
+            );
+        };
+        match call.name.name.as_str() {
+            "lognormal" => {
+                let a = self.const_args(call, &["mean", "cv", "max"], 2)?;
+                let (mean, cv) = (a[0].0, a[1].0);
+                if mean <= 0.0 {
+                    bad(
+                        self,
+                        a[0].1,
+                        format!("a lognormal's mean must be positive, but it is {mean}"),
+                        "lognormal values are positive; use `normal` for signed values",
+                    );
+                    return None;
+                }
+                if cv < 0.0 {
+                    bad(
+                        self,
+                        a[1].1,
+                        format!(
+                            "the coefficient of variation must not be negative, but it is {cv}"
+                        ),
+                        "cv = standard deviation / mean, e.g. `cv: 0.3`",
+                    );
+                    return None;
+                }
+                let max = if a[2].0.is_nan() {
+                    diffusivity.then_some(2.0 * mean)
+                } else {
+                    Some(a[2].0)
+                };
+                if let Some(m) = max {
+                    if m < mean {
+                        bad(
+                            self,
+                            a[2].1,
+                            format!(
+                                "the cap max = {m} is below the mean {mean}: most draws would be rejected"
+                            ),
+                            "use a cap above the mean, e.g. twice the mean",
+                        );
+                        return None;
+                    }
+                }
+                Some(Distribution::LogNormal { mean, cv, max })
+            }
+            "normal" => {
+                let a = self.const_args(call, &["mean", "sd", "min", "max"], 2)?;
+                let (mean, sd) = (a[0].0, a[1].0);
+                if sd < 0.0 {
+                    bad(
+                        self,
+                        a[1].1,
+                        format!("the standard deviation must not be negative, but it is {sd}"),
+                        "e.g. `sd: 0.1`",
+                    );
+                    return None;
+                }
+                let min = (!a[2].0.is_nan()).then_some(a[2].0);
+                let max = (!a[3].0.is_nan()).then_some(a[3].0);
+                if let (Some(lo), Some(hi)) = (min, max) {
+                    if lo >= hi || mean < lo || mean > hi {
+                        bad(
+                            self,
+                            call.span,
+                            format!(
+                                "the bounds {lo} .. {hi} must be increasing and contain the mean {mean}"
+                            ),
+                            "widen the bounds",
+                        );
+                        return None;
+                    }
+                }
+                if diffusivity && min.is_none_or(|m| m < 0.0) {
+                    bad(
+                        self,
+                        call.span,
+                        "a normal diffusivity can be drawn negative".into(),
+                        "add a lower bound `min: 0`, or use `lognormal`",
+                    );
+                    return None;
+                }
+                Some(Distribution::Normal { mean, sd, min, max })
+            }
+            "uniform" => {
+                let a = self.const_args(call, &["min", "max"], 2)?;
+                if a[0].0 > a[1].0 {
+                    bad(
+                        self,
+                        call.span,
+                        format!(
+                            "uniform(min: {}, max: {}) has min above max",
+                            a[0].0, a[1].0
+                        ),
+                        "swap the bounds",
+                    );
+                    return None;
+                }
+                if diffusivity && a[0].0 < 0.0 {
+                    bad(
+                        self,
+                        a[0].1,
+                        "a diffusivity cannot be negative".into(),
+                        "use `min: 0` or above",
+                    );
+                    return None;
+                }
+                Some(Distribution::Uniform {
+                    min: a[0].0,
+                    max: a[1].0,
+                })
+            }
+            "constant" => {
+                let a = self.const_args(call, &["value"], 1)?;
+                Some(Distribution::Constant(a[0].0))
+            }
+            other => {
+                let d = err(
+                    "pm::unknown-name",
+                    format!("unknown distribution `{other}`"),
+                )
+                .at(call.name.span, "not a distribution")
+                .help_opt(suggest(other, &dists, "the distributions are"));
+                self.report(d);
+                None
+            }
+        }
+    }
+
+    /// `= value` or `{ inside ...; outside = ... }`: the inside value and the background.
+    fn region_value(
+        &mut self,
+        v: &ast::RegionValue,
+        diffusivity: bool,
+        owner: &Ident,
+    ) -> (CellValue, f64) {
+        let what = if diffusivity {
+            "diffusivity"
+        } else {
+            "kinetic coefficient"
+        };
+        let check_d = |cx: &mut Self, v: f64, span: Span| {
+            if diffusivity && v < 0.0 {
+                cx.report(
+                    err(
+                        "pm::out-of-range",
+                        format!("the diffusivity of `{}` is negative ({v})", owner.name),
+                    )
+                    .at(span, "negative")
+                    .help("a diffusivity is zero or positive"),
+                );
+            }
+        };
+        match v {
+            ast::RegionValue::Uniform(e) => {
+                if self.is_constant(e) {
+                    let x = self.const_expr(e, &format!("a {what}")).unwrap_or(0.0);
+                    check_d(self, x, e.span);
+                    (CellValue::Sampled(Distribution::Constant(x)), x)
+                } else {
+                    self.report(
+                        err("pm::not-constant", format!("a {what} given as one value must be a constant"))
+                            .at(e.span, "varies")
+                            .help("give separate values: `{ inside = <expression of the cell>; outside = <number> }`"),
+                    );
+                    (CellValue::Sampled(Distribution::Constant(0.0)), 0.0)
+                }
+            }
+            ast::RegionValue::Regions(defs, span) => {
+                let mut inside = None;
+                let mut outside = None;
+                for d in defs {
+                    let slot_is_inside = match d.name.name.as_str() {
+                        "inside" => true,
+                        "outside" => false,
+                        other => {
+                            let dd = err("pm::unknown-setting", format!("`{other}` is not a region"))
+                                .at(d.name.span, "unknown region")
+                                .help("a coefficient has the regions `inside` (cells) and `outside` (background)");
+                            self.report(dd);
+                            continue;
+                        }
+                    };
+                    let slot_given = if slot_is_inside {
+                        inside.is_some()
+                    } else {
+                        outside.is_some()
+                    };
+                    if slot_given {
+                        self.report(
+                            err(
+                                "pm::duplicate-setting",
+                                format!("`{}` is given twice", d.name.name),
+                            )
+                            .at(d.name.span, "given again here"),
+                        );
+                        continue;
+                    }
+                    if slot_is_inside {
+                        let v = match &d.value {
+                            ast::AttrValue::Sampled(call) => CellValue::Sampled(
+                                self.distribution(call, diffusivity)
+                                    .unwrap_or(Distribution::Constant(0.0)),
+                            ),
+                            ast::AttrValue::Assigned(e) => {
+                                if self.is_constant(e) {
+                                    let x = self.const_expr(e, &format!("a {what}")).unwrap_or(0.0);
+                                    check_d(self, x, e.span);
+                                    CellValue::Sampled(Distribution::Constant(x))
+                                } else {
+                                    let h = self.scalar(e, Scope::CellAttrs);
+                                    CellValue::Expr(h)
+                                }
+                            }
+                        };
+                        inside = Some(v);
+                    } else {
+                        match &d.value {
+                            ast::AttrValue::Assigned(e) => {
+                                let x = self.const_expr(e, "a background value").unwrap_or(0.0);
+                                check_d(self, x, e.span);
+                                outside = Some(x);
+                            }
+                            ast::AttrValue::Sampled(_) => {
+                                self.report(
+                                    err(
+                                        "pm::not-constant",
+                                        "the background value `outside` cannot be random",
+                                    )
+                                    .at(d.span, "sampled")
+                                    .help("write `outside = <number>`"),
+                                );
+                                outside = Some(0.0);
+                            }
+                        }
+                    }
+                }
+                let inside = inside.unwrap_or_else(|| {
+                    self.report(
+                        err(
+                            "pm::missing-setting",
+                            format!("the {what} of `{}` has no `inside` value", owner.name),
+                        )
+                        .at(*span, "in these braces")
+                        .help("add e.g. `inside = 1`"),
+                    );
+                    CellValue::Sampled(Distribution::Constant(0.0))
+                });
+                let outside = match outside {
+                    Some(o) => o,
+                    None if diffusivity => {
+                        self.report(
+                            err("pm::missing-setting", format!("the diffusivity of `{}` has no `outside` value", owner.name))
+                                .at(*span, "in these braces")
+                                .help("add the background diffusivity outside cells, e.g. `outside = 32` (or 0 to keep the species in the tissue)"),
+                        );
+                        0.0
+                    }
+                    None => 0.0,
+                };
+                (inside, outside)
+            }
+        }
+    }
+
+    fn species(&mut self, name: &Ident, items: &[ast::SpeciesItem], span: Span) -> Option<Species> {
+        let mut diffusivity = None;
+        let mut boundaries = [
+            Boundary::ZeroFlux,
+            Boundary::ZeroFlux,
+            Boundary::ZeroFlux,
+            Boundary::ZeroFlux,
+        ];
+        let mut boundary_seen: [Option<Span>; 4] = [None; 4];
+        let mut settings = Vec::new();
+        for item in items {
+            match item {
+                ast::SpeciesItem::Diffusivity(v, span) => {
+                    if diffusivity.is_some() {
+                        self.report(
+                            err(
+                                "pm::duplicate-setting",
+                                format!("the diffusivity of `{}` is given twice", name.name),
+                            )
+                            .at(*span, "given again here"),
+                        );
+                        continue;
+                    }
+                    diffusivity = Some(self.region_value(v, true, name));
+                }
+                ast::SpeciesItem::Boundary {
+                    side,
+                    condition,
+                    span,
+                } => {
+                    let sides: Vec<usize> = match side.name.as_str() {
+                        "west" => vec![0],
+                        "east" => vec![1],
+                        "south" => vec![2],
+                        "north" => vec![3],
+                        "all" => vec![0, 1, 2, 3],
+                        other => {
+                            let d = err(
+                                "pm::unknown-name",
+                                format!("`{other}` is not a side of the domain"),
+                            )
+                            .at(side.span, "unknown side")
+                            .help_opt(suggest(
+                                other,
+                                &["west", "east", "south", "north", "all"],
+                                "the sides are",
+                            ));
+                            self.report(d);
+                            continue;
+                        }
+                    };
+                    let Some(b) = self.boundary(condition) else {
+                        continue;
+                    };
+                    for s in sides {
+                        if let Some(first) = boundary_seen[s] {
+                            self.report(
+                                err(
+                                    "pm::duplicate-setting",
+                                    format!(
+                                        "the {} boundary of `{}` is given twice",
+                                        Side::ALL[s].name(),
+                                        name.name
+                                    ),
+                                )
+                                .at(*span, "given again here")
+                                .also(first, "first given here"),
+                            );
+                            continue;
+                        }
+                        boundary_seen[s] = Some(*span);
+                        boundaries[s] = b.clone();
+                    }
+                }
+                ast::SpeciesItem::Setting(s) => settings.push(s.clone()),
+            }
+        }
+        let s = self.settings(
+            &settings,
+            &["anisotropy", "initial", "advection", "reaction"],
+            "species",
+        );
+        let anisotropy = match s.get("anisotropy") {
+            Some(set) => {
+                let v = self.const_expr(&set.value, "the anisotropy")?;
+                if v < 0.0 {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!("the anisotropy must not be negative, but it is {v}"),
+                        )
+                        .at(set.value.span, "negative")
+                        .help("anisotropy scales the diffusivity along y: 1 is isotropic"),
+                    );
+                    return None;
+                }
+                v
+            }
+            None => 1.0,
+        };
+        let initial = match s.get("initial") {
+            Some(set) => self.scalar(&set.value, Scope::Initial),
+            None => self.arena.constant(0.0),
+        };
+        let advection = self.enum_setting(
+            s.get("advection"),
+            &[
+                ("on", true),
+                ("off", false),
+                ("true", true),
+                ("false", false),
+            ],
+            false,
+        );
+        let (reaction, reaction_span) = match s.get("reaction") {
+            Some(set) => (self.scalar(&set.value, Scope::Node), Some(set.value.span)),
+            None => (self.arena.constant(0.0), None),
+        };
+        let (inside, outside) =
+            diffusivity.unwrap_or((CellValue::Sampled(Distribution::Constant(0.0)), 0.0));
+        Some(Species {
+            name: name.name.clone(),
+            diffusivity: Coefficient {
+                name: format!("diffusivity_{}", name.name),
+                inside,
+                outside,
+                span,
+            },
+            anisotropy,
+            boundaries,
+            initial,
+            advection,
+            reaction,
+            reaction_span,
+            span,
+        })
+    }
+
+    fn boundary(&mut self, call: &ast::Call) -> Option<Boundary> {
+        let kinds = ["dirichlet", "neumann", "zero_flux"];
+        match call.name.name.as_str() {
+            "dirichlet" | "neumann" => {
+                let slots = self.call_args(call, &["value"])?;
+                let Some(arg) = slots[0] else {
+                    self.report(
+                        err(
+                            "pm::missing-argument",
+                            format!("`{}` needs a value", call.name.name),
+                        )
+                        .at(call.span, "no value")
+                        .help(format!("e.g. `{}(1)`", call.name.name)),
+                    );
+                    return None;
+                };
+                let h = self.scalar(&arg.value, Scope::Boundary);
+                Some(if call.name.name == "dirichlet" {
+                    Boundary::Dirichlet(h)
+                } else {
+                    Boundary::Neumann(h)
+                })
+            }
+            "zero_flux" => {
+                if !call.args.is_empty() {
+                    self.report(
+                        err("pm::too-many-arguments", "`zero_flux()` takes no arguments")
+                            .at(call.span, "here"),
+                    );
+                }
+                Some(Boundary::ZeroFlux)
+            }
+            other => {
+                let d = err(
+                    "pm::unknown-name",
+                    format!("unknown boundary condition `{other}`"),
+                )
+                .at(call.name.span, "not a boundary condition")
+                .help_opt(suggest(other, &kinds, "the boundary conditions are"));
+                self.report(d);
+                None
+            }
+        }
+    }
+
+    // ---- rules and events -------------------------------------------------------------------
+
+    fn cell_rules(&mut self, item: Option<&ast::Item>) -> Vec<(CellRuleKind, Rule)> {
+        let Some(ast::Item {
+            kind: ItemKind::Rules(settings),
+            ..
+        }) = item
+        else {
+            return Vec::new();
+        };
+        let names: Vec<&str> = CellRuleKind::ALL.iter().map(|k| k.name()).collect();
+        let s = self.settings(settings, &names, "rules");
+        let mut out = Vec::new();
+        for kind in CellRuleKind::ALL {
+            let Some(set) = s.get(kind.name()) else {
+                continue;
+            };
+            let v = self.lower(&set.value, Scope::Cell);
+            let span = set.value.span;
+            let rule = match (kind, v) {
+                (_, Val::Err) => continue,
+                (CellRuleKind::Acceleration, Val::V(x, y)) => Rule {
+                    x,
+                    y: Some(y),
+                    span,
+                },
+                (CellRuleKind::Type, Val::T(h)) => Rule {
+                    x: h,
+                    y: None,
+                    span,
+                },
+                (CellRuleKind::Acceleration | CellRuleKind::Type, _)
+                | (_, Val::V(..) | Val::T(_)) => {
+                    let expected = match kind {
+                        CellRuleKind::Acceleration => {
+                            "a vector, e.g. `500 * grad(c2)` or `vec(1, 0)`"
+                        }
+                        CellRuleKind::Type => {
+                            "a cell type, e.g. `if c1 < 0.01 { differentiated } else { cell.type }`"
+                        }
+                        _ => "a number",
+                    };
+                    self.report(
+                        err(
+                            "pm::type-mismatch",
+                            format!(
+                                "the rule `{}` must be {}, but this is {}",
+                                kind.name(),
+                                expected.split(',').next().unwrap(),
+                                v.kind()
+                            ),
+                        )
+                        .at(span, v.kind())
+                        .help(format!("expected {expected}")),
+                    );
+                    continue;
+                }
+                (_, v) => {
+                    let h = self.to_f64(v, span);
+                    Rule {
+                        x: h,
+                        y: None,
+                        span,
+                    }
+                }
+            };
+            out.push((kind, rule));
+        }
+        out
+    }
+
+    fn pair_rules(&mut self, item: Option<&ast::Item>) -> Vec<(PairRuleKind, Rule)> {
+        let Some(ast::Item {
+            kind: ItemKind::Contact(settings),
+            ..
+        }) = item
+        else {
+            return Vec::new();
+        };
+        let names: Vec<&str> = PairRuleKind::ALL.iter().map(|k| k.name()).collect();
+        let s = self.settings(settings, &names, "contact");
+        let mut out = Vec::new();
+        for kind in PairRuleKind::ALL {
+            let Some(set) = s.get(kind.name()) else {
+                continue;
+            };
+            let h = self.scalar(&set.value, Scope::Pair);
+            out.push((
+                kind,
+                Rule {
+                    x: h,
+                    y: None,
+                    span: set.value.span,
+                },
+            ));
+        }
+        out
+    }
+
+    fn events(&mut self, m: &ast::Model, time: Option<&Time>) -> Vec<Event> {
+        let mut out = Vec::new();
+        let mut names: HashMap<String, Span> = HashMap::new();
+        for item in &m.items {
+            let ItemKind::Event {
+                name,
+                trigger,
+                actions,
+            } = &item.kind
+            else {
+                continue;
+            };
+            if let Some(first) = names.get(&name.name) {
+                let first = *first;
+                self.report(
+                    err(
+                        "pm::duplicate-name",
+                        format!("two events are called `{}`", name.name),
+                    )
+                    .at(name.span, "again here")
+                    .also(first, "first here"),
+                );
+                continue;
+            }
+            names.insert(name.name.clone(), name.span);
+            let trigger = match trigger {
+                ast::Trigger::At(e) => {
+                    let Some(at) = self.const_expr(e, "an event time") else {
+                        continue;
+                    };
+                    if at < 0.0 {
+                        self.report(
+                            err(
+                                "pm::out-of-range",
+                                format!("event `{}` is at a negative time {at}", name.name),
+                            )
+                            .at(e.span, "before the start")
+                            .help("simulations start at t = 0"),
+                        );
+                        continue;
+                    }
+                    if let Some(t) = time {
+                        if at > t.end {
+                            self.report(
+                                Diagnostic::warning("pm::never", format!("event `{}` at t = {at} is after the end of the run (t = {})", name.name, t.end))
+                                    .at(e.span, "never reached"),
+                            );
+                        }
+                    }
+                    Trigger::At(at)
+                }
+                ast::Trigger::When(e) => Trigger::When(self.condition(e, Scope::Global)),
+            };
+            let mut acts = Vec::new();
+            for a in actions {
+                match a {
+                    ast::Action::Remove { condition, .. } => {
+                        let c = condition.as_ref().map(|c| self.condition(c, Scope::Cell));
+                        acts.push(Action::Remove(c));
+                    }
+                    ast::Action::Set { param, value, .. } => {
+                        let Some(i) = self.params.iter().position(|p| p.name == param.name) else {
+                            let refs: Vec<&str> =
+                                self.params.iter().map(|p| p.name.as_str()).collect();
+                            let d = err(
+                                "pm::unknown-name",
+                                format!("`set` needs a param, and `{}` is not one", param.name),
+                            )
+                            .at(param.span, "not a param")
+                            .help_opt(
+                                suggest(&param.name, &refs, "the params are")
+                                    .or(Some("declare it with `param NAME = value`".into())),
+                            );
+                            self.report(d);
+                            continue;
+                        };
+                        let v = self.scalar(value, Scope::Global);
+                        acts.push(Action::Set {
+                            param: i as u32,
+                            value: v,
+                        });
+                    }
+                }
+            }
+            out.push(Event {
+                name: name.name.clone(),
+                trigger,
+                actions: acts,
+                span: item.span,
+            });
+        }
+        out
+    }
+
+    // ---- expressions --------------------------------------------------------------------
+
+    /// Whether an expression uses only numbers, constant params and `pi`.
+    fn is_constant(&self, e: &Expr) -> bool {
+        match &e.kind {
+            ExprKind::Number(_) => true,
+            ExprKind::Name(id) => {
+                id.name == "pi"
+                    || matches!(self.names.get(&id.name), Some((NameKind::Param(i), _)) if !self.params[*i].mutable)
+            }
+            ExprKind::Member(..) => false,
+            ExprKind::Call(c) => {
+                c.name.name != "grad" && c.args.iter().all(|a| self.is_constant(&a.value))
+            }
+            ExprKind::Unary(_, a) => self.is_constant(a),
+            ExprKind::Binary(_, a, b) => self.is_constant(a) && self.is_constant(b),
+            ExprKind::If(c, a, b) => {
+                self.is_constant(c) && self.is_constant(a) && self.is_constant(b)
+            }
+        }
+    }
+
+    /// Evaluates a constant expression (folded through the arena).
+    fn const_expr(&mut self, e: &Expr, what: &str) -> Option<f64> {
+        let before = self.diags.len();
+        let h = match self.lower(e, Scope::Const) {
+            Val::F(h) => h,
+            Val::B(h) => self.arena.unary(UnOp::BoolToF64, h),
+            Val::Err => return None,
+            v => {
+                self.report(
+                    err(
+                        "pm::type-mismatch",
+                        format!("{what} must be a number, but this is {}", v.kind()),
+                    )
+                    .at(e.span, v.kind()),
+                );
+                return None;
+            }
+        };
+        if self.diags.len() > before {
+            return None;
+        }
+        match self.arena.as_const(h) {
+            Some(v) if v.is_finite() => Some(v),
+            Some(v) => {
+                self.report(
+                    err("pm::not-finite", format!("{what} evaluates to {v}"))
+                        .at(e.span, "not a finite number")
+                        .help("check for overflow, log of zero, or 0/0"),
+                );
+                None
+            }
+            None => {
+                self.report(
+                    err("pm::not-constant", format!("{what} must be a constant"))
+                        .at(e.span, "not known before the run")
+                        .help("use numbers, params and `pi` only"),
+                );
+                None
+            }
+        }
+    }
+
+    fn scalar(&mut self, e: &Expr, scope: Scope) -> Handle {
+        let v = self.lower(e, scope);
+        match v {
+            Val::F(h) => h,
+            Val::B(h) => self.arena.unary(UnOp::BoolToF64, h),
+            Val::Err => self.arena.constant(0.0),
+            v => {
+                let hint = match v {
+                    Val::V(..) => "take a component (`.x`, `.y`), `norm(v)` or `dot(u, v)`",
+                    _ => "compare cell types with `==`, e.g. `cell.type == founder`",
+                };
+                self.report(
+                    err(
+                        "pm::type-mismatch",
+                        format!("expected a number, but this is {}", v.kind()),
+                    )
+                    .at(e.span, v.kind())
+                    .help(hint),
+                );
+                self.arena.constant(0.0)
+            }
+        }
+    }
+
+    fn condition(&mut self, e: &Expr, scope: Scope) -> Handle {
+        match self.lower(e, scope) {
+            Val::B(h) => h,
+            Val::Err => self.arena.boolean(false),
+            v => {
+                self.report(
+                    err(
+                        "pm::type-mismatch",
+                        format!("expected a condition, but this is {}", v.kind()),
+                    )
+                    .at(e.span, v.kind())
+                    .help("write a comparison, e.g. `c1 < 0.01`"),
+                );
+                self.arena.boolean(false)
+            }
+        }
+    }
+
+    fn to_f64(&mut self, v: Val, _span: Span) -> Handle {
+        match v {
+            Val::F(h) => h,
+            Val::B(h) => self.arena.unary(UnOp::BoolToF64, h),
+            _ => self.arena.constant(0.0),
+        }
+    }
+
+    fn scope_error(&mut self, span: Span, what: &str, scope: Scope, hint: &str) -> Val {
+        self.report(
+            err(
+                "pm::wrong-scope",
+                format!("{what} is not available in {}", scope.describe()),
+            )
+            .at(span, "not available here")
+            .help(hint.to_string()),
+        );
+        Val::Err
+    }
+
+    fn name(&mut self, id: &Ident, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        let a = &mut self.arena;
+        match n {
+            "pi" => return Val::F(a.constant(std::f64::consts::PI)),
+            "true" => return Val::B(a.boolean(true)),
+            "false" => return Val::B(a.boolean(false)),
+            "t" => {
+                return match scope {
+                    Scope::Const => self.scope_error(
+                        id.span,
+                        "the time `t`",
+                        scope,
+                        "constants are fixed before the run starts",
+                    ),
+                    Scope::Initial => self.scope_error(
+                        id.span,
+                        "the time `t`",
+                        scope,
+                        "initial conditions are at t = 0",
+                    ),
+                    _ => Val::F(a.input(Input::Time)),
+                };
+            }
+            "x" | "y" => {
+                return match scope {
+                    Scope::Node | Scope::Initial | Scope::Boundary => {
+                        Val::F(a.input(if n == "x" { Input::X } else { Input::Y }))
+                    }
+                    Scope::Cell | Scope::CellAttrs | Scope::Pair => self.scope_error(
+                        id.span,
+                        &format!("the grid position `{n}`"),
+                        scope,
+                        &format!("a cell's position is `cell.centroid.{n}`"),
+                    ),
+                    _ => self.scope_error(
+                        id.span,
+                        &format!("the position `{n}`"),
+                        scope,
+                        "positions exist at grid nodes",
+                    ),
+                };
+            }
+            "inside" => {
+                return match scope {
+                    Scope::Node | Scope::Initial => Val::B(a.input(Input::Inside)),
+                    _ => self.scope_error(
+                        id.span,
+                        "`inside`",
+                        scope,
+                        "`inside` tells whether a grid node lies in a cell",
+                    ),
+                };
+            }
+            "cell_count" => {
+                return match scope {
+                    Scope::Global | Scope::Cell => Val::F(a.input(Input::CellCount)),
+                    _ => self.scope_error(
+                        id.span,
+                        "`cell_count`",
+                        scope,
+                        "the cell count is known in events and cell rules",
+                    ),
+                };
+            }
+            "cell" | "a" | "b" => {
+                let hint = if n == "cell" {
+                    "use one of its attributes, e.g. `cell.area` or `cell.type`"
+                } else {
+                    "use one of its attributes, e.g. `a.type`"
+                };
+                self.report(
+                    err("pm::type-mismatch", format!("`{n}` is a cell, not a value"))
+                        .at(id.span, "a cell")
+                        .help(hint),
+                );
+                return Val::Err;
+            }
+            _ => {}
+        }
+        match self.names.get(n).map(|x| x.0) {
+            Some(NameKind::Param(i)) => {
+                if i >= self.params_ready {
+                    self.report(
+                        err(
+                            "pm::used-before-defined",
+                            format!("param `{n}` is used before its definition"),
+                        )
+                        .at(id.span, "not yet defined")
+                        .also(self.params[i].span, "defined here")
+                        .help(
+                            "params may use only the params above them: move this one further down",
+                        ),
+                    );
+                    return Val::Err;
+                }
+                let p = &self.params[i];
+                if p.mutable {
+                    if scope == Scope::Const {
+                        self.report(
+                            err("pm::not-constant", format!("param `{n}` is changed by an event, so it is not a constant here"))
+                                .at(id.span, "changes while running")
+                                .help("use a param that no event sets"),
+                        );
+                        return Val::Err;
+                    }
+                    Val::F(self.arena.input(Input::Param(i as u32)))
+                } else {
+                    Val::F(self.arena.constant(p.value))
+                }
+            }
+            Some(NameKind::CellType(i)) => Val::T(self.arena.constant(i as f64)),
+            Some(NameKind::Species(i)) => match scope {
+                Scope::Node => Val::F(self.arena.input(Input::Species(i as u32))),
+                Scope::Cell => Val::F(
+                    self.arena
+                        .input(Input::Cell(CellRef::This, CellAttr::Species(i as u32))),
+                ),
+                Scope::Pair => self.scope_error(
+                    id.span,
+                    &format!("the species `{n}`"),
+                    scope,
+                    &format!("write `a.{n}` or `b.{n}`"),
+                ),
+                _ => self.scope_error(
+                    id.span,
+                    &format!("the species `{n}`"),
+                    scope,
+                    "concentrations are read in reactions (per node) and cell rules (per cell)",
+                ),
+            },
+            Some(NameKind::Kinetic(i)) => match scope {
+                Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),
+                Scope::Cell => Val::F(
+                    self.arena
+                        .input(Input::Cell(CellRef::This, CellAttr::Kinetic(i as u32))),
+                ),
+                Scope::Pair => self.scope_error(
+                    id.span,
+                    &format!("the kinetic coefficient `{n}`"),
+                    scope,
+                    &format!("write `a.{n}` or `b.{n}`"),
+                ),
+                _ => self.scope_error(
+                    id.span,
+                    &format!("the kinetic coefficient `{n}`"),
+                    scope,
+                    "kinetic coefficients are read in reactions and cell rules",
+                ),
+            },
+            Some(NameKind::CellAttr(_)) => {
+                self.report(
+                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                        .at(id.span, "needs its cell")
+                        .help(format!("write `cell.{n}`")),
+                );
+                Val::Err
+            }
+            None => {
+                let mut cands: Vec<&str> = self.names.keys().map(String::as_str).collect();
+                cands.extend(["pi", "t", "x", "y", "inside", "true", "false", "cell_count"]);
+                cands.sort_unstable();
+                let help = match crate::lang::diagnostics::did_you_mean(n, cands.iter().copied()) {
+                    Some(c) => {
+                        let what = match self.names.get(c).map(|x| x.0) {
+                            Some(NameKind::Species(_)) => "species ",
+                            Some(NameKind::Kinetic(_)) => "kinetic coefficient ",
+                            Some(NameKind::Param(_)) => "param ",
+                            Some(NameKind::CellType(_)) => "cell type ",
+                            _ => "",
+                        };
+                        Some(format!("did you mean the {what}`{c}`?"))
+                    }
+                    None if FUNCTIONS.contains(&n) => {
+                        Some(format!("`{n}` is a function: call it as `{n}(...)`"))
+                    }
+                    None => Some(
+                        "declare it first (`param`, `species`, `kinetic`, or in `cell types`)"
+                            .into(),
+                    ),
+                };
+                self.report(
+                    err("pm::unknown-name", format!("unknown name `{n}`"))
+                        .at(id.span, "not declared")
+                        .help_opt(help),
+                );
+                Val::Err
+            }
+        }
+    }
+
+    fn cell_attr(&mut self, who: CellRef, field: &Ident, scope: Scope) -> Val {
+        let f = field.name.as_str();
+        let a = &mut self.arena;
+        let mut get = |attr| a.input(Input::Cell(who, attr));
+        let v = match f {
+            "area" => Val::F(get(CellAttr::Area)),
+            "perimeter" => Val::F(get(CellAttr::Perimeter)),
+            "type" => Val::T(get(CellAttr::Type)),
+            "index" => Val::F(get(CellAttr::Index)),
+            "age" => Val::F(get(CellAttr::Age)),
+            "phase" => Val::F(get(CellAttr::Phase)),
+            "target_area" => Val::F(get(CellAttr::TargetArea)),
+            "centroid" => Val::V(get(CellAttr::CentroidX), get(CellAttr::CentroidY)),
+            _ => {
+                if let Some(i) = self.cell_attr_names.iter().position(|n| n == f) {
+                    Val::F(self.arena.input(Input::Cell(who, CellAttr::Attr(i as u32))))
+                } else if who != CellRef::This && self.species_names.iter().any(|n| n == f) {
+                    let i = self.species_names.iter().position(|n| n == f).unwrap();
+                    Val::F(
+                        self.arena
+                            .input(Input::Cell(who, CellAttr::Species(i as u32))),
+                    )
+                } else if who != CellRef::This && self.kinetic_names.iter().any(|n| n == f) {
+                    let i = self.kinetic_names.iter().position(|n| n == f).unwrap();
+                    Val::F(
+                        self.arena
+                            .input(Input::Cell(who, CellAttr::Kinetic(i as u32))),
+                    )
+                } else {
+                    let mut cands: Vec<&str> = BUILTIN_CELL_ATTRS.to_vec();
+                    cands.extend(self.cell_attr_names.iter().map(String::as_str));
+                    let owner = match who {
+                        CellRef::This => "cell",
+                        CellRef::A => "a",
+                        CellRef::B => "b",
+                    };
+                    let mut help = suggest(f, &cands, "the cell attributes are");
+                    if who == CellRef::This
+                        && (self.species_names.iter().any(|n| n == f)
+                            || self.kinetic_names.iter().any(|n| n == f))
+                    {
+                        help = Some(format!(
+                            "in a cell rule, write `{f}` alone: it is the cell's own value"
+                        ));
+                    }
+                    self.report(
+                        err("pm::unknown-name", format!("cells have no attribute `{f}`"))
+                            .at(field.span, format!("not an attribute of `{owner}`"))
+                            .help_opt(help),
+                    );
+                    return Val::Err;
+                }
+            }
+        };
+        // Species and gradients of a parent cell are not defined at grid nodes.
+        let _ = scope;
+        v
+    }
+
+    fn lower(&mut self, e: &Expr, scope: Scope) -> Val {
+        match &e.kind {
+            ExprKind::Number(v) => {
+                if !v.is_finite() {
+                    self.report(
+                        err("pm::not-finite", "this number is too large")
+                            .at(e.span, "overflows")
+                            .help("the largest number is about 1.8e308"),
+                    );
+                    return Val::Err;
+                }
+                Val::F(self.arena.constant(*v))
+            }
+            ExprKind::Name(id) => self.name(id, scope),
+            ExprKind::Member(base, field) => {
+                if let ExprKind::Name(id) = &base.kind {
+                    let who = match id.name.as_str() {
+                        "cell" => Some(CellRef::This),
+                        "a" => Some(CellRef::A),
+                        "b" => Some(CellRef::B),
+                        _ => None,
+                    };
+                    if let Some(who) = who {
+                        let ok = match who {
+                            CellRef::This => matches!(
+                                scope,
+                                Scope::Node | Scope::Initial | Scope::CellAttrs | Scope::Cell
+                            ),
+                            _ => scope == Scope::Pair,
+                        };
+                        if !ok {
+                            let hint = match (who, scope) {
+                                (CellRef::This, Scope::Pair) => {
+                                    "contact rules see the two cells as `a` and `b`"
+                                }
+                                (_, Scope::Cell) => "cell rules see their cell as `cell`",
+                                _ => {
+                                    "cell attributes are read in reactions, cell coefficients, rules and contact rules"
+                                }
+                            };
+                            return self.scope_error(
+                                base.span,
+                                &format!("`{}`", id.name),
+                                scope,
+                                hint,
+                            );
+                        }
+                        return self.cell_attr(who, field, scope);
+                    }
+                }
+                match (self.lower(base, scope), field.name.as_str()) {
+                    (Val::Err, _) => Val::Err,
+                    (Val::V(x, _), "x") => Val::F(x),
+                    (Val::V(_, y), "y") => Val::F(y),
+                    (Val::V(..), f) => {
+                        self.report(
+                            err(
+                                "pm::unknown-name",
+                                format!("vectors have no component `{f}`"),
+                            )
+                            .at(field.span, "unknown component")
+                            .help("the components are `.x` and `.y`"),
+                        );
+                        Val::Err
+                    }
+                    (v, f) => {
+                        self.report(
+                            err(
+                                "pm::type-mismatch",
+                                format!(
+                                    "`.{f}` needs a vector or a cell, but this is {}",
+                                    v.kind()
+                                ),
+                            )
+                            .at(base.span, v.kind()),
+                        );
+                        Val::Err
+                    }
+                }
+            }
+            ExprKind::Unary(op, a) => {
+                let v = self.lower(a, scope);
+                match (op, v) {
+                    (_, Val::Err) => Val::Err,
+                    (ast::UnOp::Neg, Val::F(h)) => Val::F(self.arena.unary(UnOp::Neg, h)),
+                    (ast::UnOp::Neg, Val::B(h)) => {
+                        let f = self.arena.unary(UnOp::BoolToF64, h);
+                        Val::F(self.arena.unary(UnOp::Neg, f))
+                    }
+                    (ast::UnOp::Neg, Val::V(x, y)) => Val::V(
+                        self.arena.unary(UnOp::Neg, x),
+                        self.arena.unary(UnOp::Neg, y),
+                    ),
+                    (ast::UnOp::Not, Val::B(h)) => Val::B(self.arena.unary(UnOp::Not, h)),
+                    (ast::UnOp::Not, v) => {
+                        self.report(
+                            err(
+                                "pm::type-mismatch",
+                                format!("`!` needs a condition, but this is {}", v.kind()),
+                            )
+                            .at(a.span, v.kind())
+                            .help("for a number, compare it: `x == 0`"),
+                        );
+                        Val::Err
+                    }
+                    (ast::UnOp::Neg, v) => {
+                        self.report(
+                            err("pm::type-mismatch", format!("cannot negate {}", v.kind()))
+                                .at(a.span, v.kind()),
+                        );
+                        Val::Err
+                    }
+                }
+            }
+            ExprKind::Binary(op, a, b) => {
+                let va = self.lower(a, scope);
+                let vb = self.lower(b, scope);
+                self.binary(*op, va, vb, a, b, e.span)
+            }
+            ExprKind::If(c, a, b) => {
+                let vc = self.lower(c, scope);
+                let va = self.lower(a, scope);
+                let vb = self.lower(b, scope);
+                let cond = match vc {
+                    Val::B(h) => h,
+                    Val::Err => return Val::Err,
+                    v => {
+                        self.report(
+                            err(
+                                "pm::type-mismatch",
+                                format!(
+                                    "the condition of `if` must be true or false, but this is {}",
+                                    v.kind()
+                                ),
+                            )
+                            .at(c.span, v.kind())
+                            .help("write a comparison, e.g. `if c1 > 0.5 { ... }`"),
+                        );
+                        return Val::Err;
+                    }
+                };
+                match (va, vb) {
+                    (Val::Err, _) | (_, Val::Err) => Val::Err,
+                    (Val::F(x), Val::F(y)) => Val::F(self.arena.select(cond, x, y)),
+                    (Val::B(x), Val::B(y)) => Val::B(self.arena.select(cond, x, y)),
+                    (Val::F(_) | Val::B(_), Val::F(_) | Val::B(_)) => {
+                        let x = self.to_f64(va, a.span);
+                        let y = self.to_f64(vb, b.span);
+                        Val::F(self.arena.select(cond, x, y))
+                    }
+                    (Val::T(x), Val::T(y)) => Val::T(self.arena.select(cond, x, y)),
+                    (Val::V(x1, y1), Val::V(x2, y2)) => Val::V(
+                        self.arena.select(cond, x1, x2),
+                        self.arena.select(cond, y1, y2),
+                    ),
+                    (va, vb) => {
+                        self.report(
+                            err(
+                                "pm::type-mismatch",
+                                format!(
+                                    "the branches of `if` differ: {} and {}",
+                                    va.kind(),
+                                    vb.kind()
+                                ),
+                            )
+                            .at(b.span, vb.kind())
+                            .also(a.span, va.kind())
+                            .help("both branches must give the same kind of value"),
+                        );
+                        Val::Err
+                    }
+                }
+            }
+            ExprKind::Call(call) => self.call(call, scope),
+        }
+    }
+
+    fn binary(&mut self, op: ast::BinOp, va: Val, vb: Val, a: &Expr, b: &Expr, span: Span) -> Val {
+        use ast::BinOp as A;
+        if matches!(va, Val::Err) || matches!(vb, Val::Err) {
+            return Val::Err;
+        }
+        let sym = op.symbol();
+        let mismatch = |cx: &mut Self, help: &str| {
+            cx.report(
+                err(
+                    "pm::type-mismatch",
+                    format!("`{sym}` cannot combine {} and {}", va.kind(), vb.kind()),
+                )
+                .at(span, "here")
+                .help(help.to_string()),
+            );
+            Val::Err
+        };
+        // Booleans count as 0 and 1 in arithmetic, so `(cell.type == founder) * k` works.
+        let num = |cx: &mut Self, v: Val| -> Option<Handle> {
+            match v {
+                Val::F(h) => Some(h),
+                Val::B(h) => Some(cx.arena.unary(UnOp::BoolToF64, h)),
+                _ => None,
+            }
+        };
+        match op {
+            A::Or | A::And => match (va, vb) {
+                (Val::B(x), Val::B(y)) => {
+                    let o = if op == A::Or { BinOp::Or } else { BinOp::And };
+                    Val::B(self.arena.binary(o, x, y))
+                }
+                _ => mismatch(
+                    self,
+                    "`&&` and `||` join conditions; for a number, compare it, e.g. `x > 0`",
+                ),
+            },
+            A::Eq | A::Ne => {
+                let o = if op == A::Eq { BinOp::Eq } else { BinOp::Ne };
+                match (va, vb) {
+                    (Val::T(x), Val::T(y)) => Val::B(self.arena.binary(o, x, y)),
+                    (Val::T(_), _) | (_, Val::T(_)) => mismatch(
+                        self,
+                        "a cell type compares only with another cell type, e.g. `cell.type == founder`",
+                    ),
+                    (Val::V(..), _) | (_, Val::V(..)) => mismatch(
+                        self,
+                        "compare vector components or norms, e.g. `norm(v) == 0`",
+                    ),
+                    _ => {
+                        let (x, y) = (num(self, va).unwrap(), num(self, vb).unwrap());
+                        Val::B(self.arena.binary(o, x, y))
+                    }
+                }
+            }
+            A::Lt | A::Le | A::Gt | A::Ge => match (va, vb) {
+                (Val::F(x), Val::F(y)) => {
+                    let o = match op {
+                        A::Lt => BinOp::Lt,
+                        A::Le => BinOp::Le,
+                        A::Gt => BinOp::Gt,
+                        _ => BinOp::Ge,
+                    };
+                    Val::B(self.arena.binary(o, x, y))
+                }
+                _ => mismatch(self, "ordering comparisons need two numbers"),
+            },
+            A::Add | A::Sub => {
+                let o = if op == A::Add { BinOp::Add } else { BinOp::Sub };
+                match (va, vb) {
+                    (Val::V(x1, y1), Val::V(x2, y2)) => {
+                        Val::V(self.arena.binary(o, x1, x2), self.arena.binary(o, y1, y2))
+                    }
+                    (Val::V(..), _) | (_, Val::V(..)) => mismatch(
+                        self,
+                        "add vectors to vectors; to shift both components write `v + vec(s, s)`",
+                    ),
+                    (Val::T(_), _) | (_, Val::T(_)) => {
+                        mismatch(self, "a cell type is a label, not a number")
+                    }
+                    _ => {
+                        let (x, y) = (num(self, va).unwrap(), num(self, vb).unwrap());
+                        Val::F(self.arena.binary(o, x, y))
+                    }
+                }
+            }
+            A::Mul => match (va, vb) {
+                (Val::V(..), Val::V(..)) => {
+                    mismatch(self, "for the scalar product write `dot(u, v)`")
+                }
+                (Val::T(_), _) | (_, Val::T(_)) => {
+                    mismatch(self, "a cell type is a label, not a number")
+                }
+                (Val::V(x, y), s) | (s, Val::V(x, y)) => {
+                    let s = num(self, s).unwrap();
+                    Val::V(
+                        self.arena.binary(BinOp::Mul, s, x),
+                        self.arena.binary(BinOp::Mul, s, y),
+                    )
+                }
+                _ => {
+                    let (x, y) = (num(self, va).unwrap(), num(self, vb).unwrap());
+                    Val::F(self.arena.binary(BinOp::Mul, x, y))
+                }
+            },
+            A::Div => {
+                let d = match vb {
+                    Val::F(_) | Val::B(_) => num(self, vb).unwrap(),
+                    _ => return mismatch(self, "divide by a number"),
+                };
+                if self.arena.as_const(d) == Some(0.0) {
+                    self.report(
+                        err("pm::division-by-zero", "division by zero")
+                            .at(b.span, "this is zero")
+                            .help("the divisor is a constant 0; check the params it uses"),
+                    );
+                    return Val::Err;
+                }
+                match va {
+                    Val::V(x, y) => Val::V(
+                        self.arena.binary(BinOp::Div, x, d),
+                        self.arena.binary(BinOp::Div, y, d),
+                    ),
+                    Val::T(_) => mismatch(self, "a cell type is a label, not a number"),
+                    _ => {
+                        let x = num(self, va).unwrap();
+                        Val::F(self.arena.binary(BinOp::Div, x, d))
+                    }
+                }
+            }
+            A::Pow => {
+                let (Some(x), Some(y)) = (num(self, va), num(self, vb)) else {
+                    return mismatch(
+                        self,
+                        "`^` raises a number to a number; for a vector's length write `norm(v)`",
+                    );
+                };
+                let _ = a;
+                Val::F(self.power(x, y))
+            }
+        }
+    }
+
+    /// `x ^ n`: small whole exponents become products (exact, and as cheap as it gets).
+    fn power(&mut self, x: Handle, y: Handle) -> Handle {
+        let a = &mut self.arena;
+        match a.as_const(y) {
+            Some(n) if n.fract() == 0.0 && n.abs() <= 4.0 && a.as_const(x).is_none() => {
+                let k = n.abs() as u32;
+                let p = match k {
+                    0 => return a.constant(1.0),
+                    1 => x,
+                    2 => a.binary(BinOp::Mul, x, x),
+                    3 => {
+                        let sq = a.binary(BinOp::Mul, x, x);
+                        a.binary(BinOp::Mul, sq, x)
+                    }
+                    _ => {
+                        let sq = a.binary(BinOp::Mul, x, x);
+                        a.binary(BinOp::Mul, sq, sq)
+                    }
+                };
+                if n < 0.0 {
+                    let one = a.constant(1.0);
+                    a.binary(BinOp::Div, one, p)
+                } else {
+                    p
+                }
+            }
+            _ => a.binary(BinOp::Pow, x, y),
+        }
+    }
+
+    fn call(&mut self, call: &ast::Call, scope: Scope) -> Val {
+        let f = call.name.name.as_str();
+        if let Some(a) = call.args.iter().find(|a| a.name.is_some()) {
+            if FUNCTIONS.contains(&f) {
+                self.report(
+                    err(
+                        "pm::unknown-argument",
+                        format!("`{f}` takes its arguments by position"),
+                    )
+                    .at(a.span, "named argument")
+                    .help(format!("write `{f}(...)` without names")),
+                );
+                return Val::Err;
+            }
+        }
+        let arity = |n: usize| -> (usize, usize) { (n, n) };
+        let (lo, hi) = match f {
+            "exp" | "log" | "sqrt" | "sin" | "cos" | "tanh" | "abs" | "floor" | "norm" | "grad" => {
+                arity(1)
+            }
+            "pow" | "dot" | "vec" => arity(2),
+            "min" | "max" => (2, usize::MAX),
+            "hill" => arity(3),
+            "lognormal" | "normal" | "uniform" | "constant" => {
+                self.report(
+                    err("pm::misplaced", format!("`{f}(...)` is a distribution, drawn once per cell"))
+                        .at(call.span, "not an expression")
+                        .help(format!("sample it with `~`, e.g. `growth_rate ~ {f}(...)` in `cells` or `inside ~ {f}(...)` in a coefficient")),
+                );
+                return Val::Err;
+            }
+            "dirichlet" | "neumann" | "zero_flux" => {
+                self.report(
+                    err(
+                        "pm::misplaced",
+                        format!("`{f}(...)` is a boundary condition"),
+                    )
+                    .at(call.span, "not an expression")
+                    .help(format!(
+                        "write it as `boundary west = {f}(...)` in a species"
+                    )),
+                );
+                return Val::Err;
+            }
+            _ => {
+                let d = err("pm::unknown-function", format!("unknown function `{f}`"))
+                    .at(call.name.span, "not a function")
+                    .help_opt(suggest(f, FUNCTIONS, "the functions are"));
+                self.report(d);
+                return Val::Err;
+            }
+        };
+        let n = call.args.len();
+        if n < lo || n > hi {
+            let want = if lo == hi {
+                format!("{lo}")
+            } else {
+                format!("at least {lo}")
+            };
+            self.report(
+                err(
+                    "pm::wrong-arity",
+                    format!(
+                        "`{f}` takes {want} argument{}, but {n} {} given",
+                        if lo == 1 && hi == 1 { "" } else { "s" },
+                        if n == 1 { "is" } else { "are" }
+                    ),
+                )
+                .at(call.span, "here")
+                .help(signature(f)),
+            );
+            return Val::Err;
+        }
+        if f == "grad" {
+            let arg = &call.args[0].value;
+            let ExprKind::Name(id) = &arg.kind else {
+                self.report(
+                    err("pm::type-mismatch", "`grad` takes the name of a species")
+                        .at(arg.span, "not a species name")
+                        .help("e.g. `grad(c1)`"),
+                );
+                return Val::Err;
+            };
+            let Some(i) = self.species_names.iter().position(|s| *s == id.name) else {
+                let refs: Vec<&str> = self.species_names.iter().map(String::as_str).collect();
+                let d = err(
+                    "pm::unknown-name",
+                    format!("`grad` needs a species, and `{}` is not one", id.name),
+                )
+                .at(id.span, "not a species")
+                .help_opt(suggest(&id.name, &refs, "the species are"));
+                self.report(d);
+                return Val::Err;
+            };
+            if scope != Scope::Cell {
+                let hint = if scope == Scope::Node {
+                    "reactions see the concentration at each grid node; gradients are cell averages, read in `rules`"
+                } else {
+                    "gradients are cell averages, read in `rules`"
+                };
+                return self.scope_error(
+                    call.span,
+                    &format!("the cell-averaged gradient `grad({})`", id.name),
+                    scope,
+                    hint,
+                );
+            }
+            let x = self
+                .arena
+                .input(Input::Cell(CellRef::This, CellAttr::GradX(i as u32)));
+            let y = self
+                .arena
+                .input(Input::Cell(CellRef::This, CellAttr::GradY(i as u32)));
+            return Val::V(x, y);
+        }
+        let vals: Vec<Val> = call
+            .args
+            .iter()
+            .map(|a| self.lower(&a.value, scope))
+            .collect();
+        if vals.iter().any(|v| matches!(v, Val::Err)) {
+            return Val::Err;
+        }
+        let vectors = matches!(f, "norm" | "dot");
+        let mut hs = Vec::new();
+        for (v, arg) in vals.iter().zip(&call.args) {
+            match (vectors, v) {
+                (true, Val::V(..)) => {}
+                (false, Val::F(h)) => hs.push(*h),
+                (false, Val::B(h)) => hs.push(self.arena.unary(UnOp::BoolToF64, *h)),
+                (want_vec, v) => {
+                    self.report(
+                        err(
+                            "pm::type-mismatch",
+                            format!(
+                                "`{f}` expects {}, but this is {}",
+                                if want_vec { "a vector" } else { "a number" },
+                                v.kind()
+                            ),
+                        )
+                        .at(arg.value.span, v.kind())
+                        .help(signature(f)),
+                    );
+                    return Val::Err;
+                }
+            }
+        }
+        let a = &mut self.arena;
+        let un = |a: &mut Arena, op| Val::F(a.unary(op, hs[0]));
+        match f {
+            "exp" => un(a, UnOp::Exp),
+            "log" => un(a, UnOp::Log),
+            "sqrt" => un(a, UnOp::Sqrt),
+            "sin" => un(a, UnOp::Sin),
+            "cos" => un(a, UnOp::Cos),
+            "tanh" => un(a, UnOp::Tanh),
+            "abs" => un(a, UnOp::Abs),
+            "floor" => un(a, UnOp::Floor),
+            "pow" => Val::F(a.binary(BinOp::Pow, hs[0], hs[1])),
+            "min" | "max" => {
+                let op = if f == "min" { BinOp::Min } else { BinOp::Max };
+                let mut acc = hs[0];
+                for &h in &hs[1..] {
+                    acc = a.binary(op, acc, h);
+                }
+                Val::F(acc)
+            }
+            "hill" => Val::F(a.hill(hs[0], hs[1], hs[2])),
+            "vec" => Val::V(hs[0], hs[1]),
+            "norm" => {
+                let Val::V(x, y) = vals[0] else {
+                    unreachable!()
+                };
+                let xx = a.binary(BinOp::Mul, x, x);
+                let yy = a.binary(BinOp::Mul, y, y);
+                let s = a.binary(BinOp::Add, xx, yy);
+                Val::F(a.unary(UnOp::Sqrt, s))
+            }
+            "dot" => {
+                let (Val::V(x1, y1), Val::V(x2, y2)) = (vals[0], vals[1]) else {
+                    unreachable!()
+                };
+                let xx = a.binary(BinOp::Mul, x1, x2);
+                let yy = a.binary(BinOp::Mul, y1, y2);
+                Val::F(a.binary(BinOp::Add, xx, yy))
+            }
+            _ => Val::Err,
+        }
+    }
+}
+
+fn signature(f: &str) -> String {
+    match f {
+        "pow" => "`pow(base, exponent)`".into(),
+        "min" | "max" => format!("`{f}(a, b, ...)` of numbers"),
+        "hill" => "`hill(x, K, n)` = x^n / (K^n + x^n)".into(),
+        "norm" => "`norm(v)` of a vector".into(),
+        "dot" => "`dot(u, v)` of two vectors".into(),
+        "vec" => "`vec(x, y)` of two numbers".into(),
+        "grad" => "`grad(species)` in a cell rule".into(),
+        _ => format!("`{f}(x)` of one number"),
+    }
+}
+
+/// Resolved type of a handle, for callers outside the checker.
+pub fn handle_ty(arena: &Arena, h: Handle) -> Ty {
+    arena.ty(h)
+}

@@ -1,0 +1,214 @@
+//! Diagnostics: a code, a message, the offending span with a label, and a hint; rendered
+//! through miette with the file name, line and column and the source line underlined.
+
+use super::ast::Span;
+use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, Severity};
+use std::fmt;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Error,
+    Warning,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    pub span: Span,
+    pub text: String,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostic {
+    pub level: Level,
+    /// Stable identifier, e.g. `pm::unknown-name`.
+    pub code: &'static str,
+    pub message: String,
+    /// The primary label (the caret), if the problem has a place in the model file.
+    pub primary: Option<Label>,
+    pub secondary: Vec<Label>,
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic {
+            level: Level::Error,
+            code,
+            message: message.into(),
+            primary: None,
+            secondary: Vec::new(),
+            help: None,
+        }
+    }
+    pub fn warning(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic {
+            level: Level::Warning,
+            ..Diagnostic::error(code, message)
+        }
+    }
+    pub fn at(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.primary = Some(Label {
+            span,
+            text: text.into(),
+        });
+        self
+    }
+    pub fn also(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.secondary.push(Label {
+            span,
+            text: text.into(),
+        });
+        self
+    }
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+    pub fn help_opt(mut self, help: Option<String>) -> Self {
+        if help.is_some() {
+            self.help = help;
+        }
+        self
+    }
+    pub fn is_error(&self) -> bool {
+        self.level == Level::Error
+    }
+}
+
+/// A diagnostic bound to its source, in the shape miette renders.
+#[derive(Debug)]
+struct Report<'a> {
+    diag: &'a Diagnostic,
+    source: NamedSource<String>,
+}
+
+impl fmt::Display for Report<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diag.message)
+    }
+}
+
+impl std::error::Error for Report<'_> {}
+
+impl miette::Diagnostic for Report<'_> {
+    fn code<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
+        Some(Box::new(self.diag.code))
+    }
+    fn severity(&self) -> Option<Severity> {
+        Some(match self.diag.level {
+            Level::Error => Severity::Error,
+            Level::Warning => Severity::Warning,
+        })
+    }
+    fn help<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
+        self.diag
+            .help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        self.diag.primary.as_ref()?;
+        Some(&self.source)
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        let primary = self.diag.primary.as_ref()?;
+        let len = self.source.inner().len();
+        let clamp = |s: Span| {
+            let start = s.start.min(len);
+            let end = s.end.clamp(start, len);
+            (start, end - start)
+        };
+        let mut labels = vec![LabeledSpan::new_primary_with_span(
+            Some(primary.text.clone()).filter(|t| !t.is_empty()),
+            clamp(primary.span),
+        )];
+        for l in &self.diag.secondary {
+            labels.push(LabeledSpan::new_with_span(
+                Some(l.text.clone()).filter(|t| !t.is_empty()),
+                clamp(l.span),
+            ));
+        }
+        Some(Box::new(labels.into_iter()))
+    }
+}
+
+/// Renders diagnostics as text. Plain (no colour) output is stable and is what snapshot
+/// tests compare; colour is for terminals.
+pub struct Renderer {
+    handler: GraphicalReportHandler,
+}
+
+impl Renderer {
+    pub fn plain() -> Self {
+        Renderer {
+            handler: GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
+                .with_width(100)
+                .with_links(false),
+        }
+    }
+    pub fn coloured() -> Self {
+        Renderer {
+            handler: GraphicalReportHandler::new_themed(GraphicalTheme::unicode())
+                .with_width(100)
+                .with_links(false),
+        }
+    }
+    pub fn render(&self, diag: &Diagnostic, file: &str, source: &str) -> String {
+        let report = Report {
+            diag,
+            source: NamedSource::new(file, source.to_string()),
+        };
+        let mut out = String::new();
+        if self.handler.render_report(&mut out, &report).is_err() {
+            out = format!("{}: {}\n", file, diag.message);
+        }
+        out
+    }
+    pub fn render_all(&self, diags: &[Diagnostic], file: &str, source: &str) -> String {
+        diags
+            .iter()
+            .map(|d| self.render(d, file, source))
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+/// The closest of `candidates` to `name`, if it is close enough to be a likely typo.
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut best: Option<(&str, f64)> = None;
+    for c in candidates {
+        if c == name {
+            continue;
+        }
+        let score = strsim::jaro_winkler(name, c);
+        let dist = strsim::levenshtein(name, c);
+        let close = dist <= 2.max(name.len() / 3) || score > 0.85;
+        if close && best.is_none_or(|(_, s)| score > s) {
+            best = Some((c, score));
+        }
+    }
+    best.map(|(c, _)| c)
+}
+
+/// A "did you mean" hint, or the list of what is allowed when nothing is close.
+pub fn suggest<'a>(name: &str, candidates: &[&'a str], what: &str) -> Option<String> {
+    if let Some(c) = did_you_mean(name, candidates.iter().copied()) {
+        Some(format!("did you mean `{c}`?"))
+    } else if candidates.is_empty() {
+        None
+    } else if candidates.len() <= 12 {
+        Some(format!(
+            "{what}: {}",
+            candidates
+                .iter()
+                .map(|c| format!("`{c}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    } else {
+        None
+    }
+}
