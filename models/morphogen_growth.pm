@@ -40,4 +40,4 @@ rules {
   growth_rate = if cell.type == differentiated { 0 } else { cell.growth_rate }
 }
 
-output { every = 1000; cells = [area, type, c1, c2]; grid = [c1, c2] }
+output { cells = [area, type, c1, c2]; grid = [c1, c2] }   // 100 frames: every 1000 steps

@@ -68,6 +68,19 @@ pub fn check_source(source: &str, file: &Path, opts: &Options) -> Checked {
     };
     let mut cx = Checker::new(file, opts);
     let ir = cx.model(&ast);
+    // Whole-model problems (a missing block) point at the model's first line.
+    let head = ast.name.as_ref().map_or_else(
+        || Span::new(0, source.find('\n').unwrap_or(source.len())),
+        |n| n.span,
+    );
+    for d in &mut cx.diags {
+        if d.primary.is_none() && d.code != "pm::unknown-param" && d.code != "pm::bad-value" {
+            d.primary = Some(super::diagnostics::Label {
+                span: head,
+                text: "in this model".into(),
+            });
+        }
+    }
     let has_errors = cx.diags.iter().any(Diagnostic::is_error);
     Checked {
         ir: if has_errors { None } else { ir },
@@ -158,8 +171,6 @@ const RESERVED: &[&str] = &[
     "pi",
     "inside",
     "cell",
-    "a",
-    "b",
     "true",
     "false",
     "cell_count",
@@ -904,7 +915,7 @@ impl<'a> Checker<'a> {
          -> usize {
             let n = (hi - lo) / h;
             let r = n.round();
-            if (n - r).abs() > 1e-6 * r.max(1.0) || r < 2.0 {
+            if (n - r).abs() > 1e-6 * r.max(1.0) || r < 1.0 {
                 ok = false;
                 cx.report(
                     err(
@@ -912,7 +923,7 @@ impl<'a> Checker<'a> {
                         format!("the domain's width {} is not a whole number of grid spacings {name} = {h} ({n:.4} spacings)", hi - lo),
                     )
                     .at(span, "does not divide the domain")
-                    .help(format!("use `{name} = {}` ({} spacings)", (hi - lo) / r.max(2.0), r.max(2.0))),
+                    .help(format!("use `{name} = {}` ({} spacings)", (hi - lo) / r.max(1.0), r.max(1.0))),
                 );
                 return 0;
             }
@@ -2405,7 +2416,8 @@ impl<'a> Checker<'a> {
                     ),
                 };
             }
-            "cell" | "a" | "b" => {
+            // `a` and `b` are the contact pair only where no declaration of that name exists.
+            "cell" | "a" | "b" if n == "cell" || !self.names.contains_key(n) => {
                 let hint = if n == "cell" {
                     "use one of its attributes, e.g. `cell.area` or `cell.type`"
                 } else {
@@ -2608,8 +2620,12 @@ impl<'a> Checker<'a> {
                 if let ExprKind::Name(id) = &base.kind {
                     let who = match id.name.as_str() {
                         "cell" => Some(CellRef::This),
-                        "a" => Some(CellRef::A),
-                        "b" => Some(CellRef::B),
+                        "a" if scope == Scope::Pair || !self.names.contains_key("a") => {
+                            Some(CellRef::A)
+                        }
+                        "b" if scope == Scope::Pair || !self.names.contains_key("b") => {
+                            Some(CellRef::B)
+                        }
                         _ => None,
                     };
                     if let Some(who) = who {

@@ -18,7 +18,8 @@ const CALL_LIMIT: usize = 20_000_000;
 pub fn parse(source: &str) -> Result<Model, Diagnostic> {
     check_nesting(source)?;
     pest::set_call_limit(std::num::NonZeroUsize::new(CALL_LIMIT));
-    let mut pairs = PmParser::parse(Rule::file, source).map_err(|e| syntax_error(e, source))?;
+    pest::set_error_detail(true);
+    let mut pairs = PmParser::parse(Rule::file, source).map_err(|e| syntax_error(e, source, 0))?;
     let file = pairs.next().expect("pest returns the file rule");
     let mut model = Model {
         name: None,
@@ -56,8 +57,14 @@ fn check_nesting(source: &str) -> Result<(), Diagnostic> {
     Ok(())
 }
 
-fn syntax_error(err: pest::error::Error<Rule>, source: &str) -> Diagnostic {
+fn syntax_error(err: pest::error::Error<Rule>, source: &str, offset: usize) -> Diagnostic {
     use pest::error::{ErrorVariant, InputLocation};
+    if std::env::var_os("PM_DEBUG_PARSE").is_some() {
+        if let Some(a) = err.parse_attempts() {
+            eprintln!("max={} expected={:?} unexpected={:?} stacks={:?}", a.max_position, a.expected_tokens(), a.unexpected_tokens(), a.call_stacks());
+        }
+        eprintln!("{:?} {:?}", err.location, err.variant);
+    }
     let (start, end) = match err.location {
         InputLocation::Pos(p) => (p, p),
         InputLocation::Span((s, e)) => (s, e),

@@ -1,0 +1,114 @@
+//! The bundled models: each checks cleanly, its typed IR is snapshot-tested, and the default
+//! scene's `polymorph check` report gives the figures physics.md and the seed program give.
+
+use polymorph::ir::dump;
+use polymorph::lang::check::{Options, check_file};
+use polymorph::report;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn models() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn check(path: &Path) -> polymorph::ir::ModelIr {
+    let (source, checked) = check_file(path, &Options::default()).unwrap();
+    let text = polymorph::lang::diagnostics::Renderer::plain().render_all(
+        &checked.diagnostics,
+        &path.display().to_string(),
+        &source,
+    );
+    assert!(checked.diagnostics.is_empty(), "{} has diagnostics:\n{text}", path.display());
+    checked.ir.expect("no errors, so an IR")
+}
+
+#[test]
+fn every_bundled_model_checks_and_its_ir_is_stable() {
+    let models = models();
+    assert!(models.len() >= 3, "the default scene, a Turing model and a chemotaxis model");
+    for path in models {
+        let ir = check(&path);
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        insta::assert_snapshot!(format!("ir_{name}"), dump::dump(&ir));
+    }
+}
+
+#[test]
+fn default_scene_figures() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let ir = check(&path);
+    assert_eq!((ir.domain.nx, ir.domain.ny, ir.domain.nodes()), (101, 101, 10201));
+    assert_eq!(ir.time.steps, 100_000);
+    assert_eq!((ir.time.frames, ir.time.every), (100, 1000));
+    assert_eq!(ir.species.len(), 2);
+    let stab = report::stability(&ir);
+    for s in &stab {
+        // D dt (1/dx^2 + alpha/dy^2) at D = 32 and at the lognormal cap D = 64.
+        let expect = |d: f64| d * 1e-4 * (1.0 / 0.09 + 1.0 / 0.09);
+        assert!((s.diffusion_typical - expect(32.0)).abs() < 1e-12);
+        assert!((s.diffusion_max - expect(64.0)).abs() < 1e-12);
+        assert_eq!(report::sig3(s.diffusion_typical), "0.0711");
+        assert_eq!(report::sig3(s.diffusion_max), "0.142");
+        assert!(s.diffusion_ok && s.decay_ok);
+    }
+    // c2 decays linearly at k2 = 0.1 everywhere.
+    assert!((stab[1].decay_rate - 0.1).abs() < 1e-15);
+}
+
+#[test]
+fn check_command_reports_grid_steps_and_verdict() {
+    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["check", "models/morphogen_growth.pm"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("101 x 101 = 10201 grid nodes"), "{stdout}");
+    assert!(stdout.contains("100000 steps"), "{stdout}");
+    assert!(stdout.contains("= 0.0711 at D = 32, 0.142 at the cap D = 64; limit 0.5: ok"), "{stdout}");
+    assert!(stdout.contains("verdict    stable"), "{stdout}");
+    insta::assert_snapshot!("check_morphogen_growth", stdout);
+}
+
+#[test]
+fn set_overrides_a_param_and_everything_that_uses_it() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let opts = Options { overrides: vec![("T".into(), 20.0)] };
+    let (_, checked) = check_file(&path, &opts).unwrap();
+    let ir = checked.ir.unwrap();
+    assert_eq!(ir.time.steps, 200_000);
+    assert_eq!(ir.time.every, 2000);
+    assert_eq!(ir.params[0].value, 20.0);
+}
+
+#[test]
+fn unstable_explicit_scheme_is_refused_by_check() {
+    let dir = tempdir();
+    let model = dir.join("fast.pm");
+    std::fs::write(
+        &model,
+        "model fast\ntime { dt = 1e-2; end = 1 }\ndomain { x = 0 .. 1; y = 0 .. 1; dx = 0.1 }\n\
+         species c { diffusivity = 1; reaction = -300 * c }\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_polymorph")).arg("check").arg(&model).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("diffusion number D dt (1/dx^2 + alpha/dy^2) = 2 at D = 1; limit 0.5: UNSTABLE"), "{stdout}");
+    assert!(stdout.contains("decay number k dt = 3 (largest decay rate k = 300); limit 2: UNSTABLE"), "{stdout}");
+    assert!(stdout.contains("verdict    UNSTABLE"), "{stdout}");
+}
+
+fn tempdir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("polymorph-test-{}-{:?}", std::process::id(), std::thread::current().id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
