@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use polymorph::exit;
+use polymorph::jit::codegen;
+use polymorph::jit::kernel::{Kernel, KernelSpec, kernel_specs};
 use polymorph::lang::check::{self, Options};
 use polymorph::lang::diagnostics::{Diagnostic, Renderer};
 use std::io::IsTerminal;
@@ -31,6 +33,12 @@ enum Command {
         /// Print the checked model's typed IR.
         #[arg(long)]
         ir: bool,
+        /// Use the reference interpreter instead of compiling the kernels.
+        #[arg(long)]
+        no_jit: bool,
+        /// Print how long parsing, checking and compiling each kernel took.
+        #[arg(long)]
+        timings: bool,
     },
 }
 
@@ -71,7 +79,13 @@ fn main() -> ExitCode {
         }
     };
     let code = match cli.command {
-        Command::Check { model, set, ir } => cmd_check(model, set, ir),
+        Command::Check {
+            model,
+            set,
+            ir,
+            no_jit,
+            timings,
+        } => cmd_check(model, set, ir, !no_jit, timings),
     };
     ExitCode::from(code as u8)
 }
@@ -84,7 +98,17 @@ fn print_diagnostics(diags: &[Diagnostic], file: &str, source: &str) {
     }
 }
 
-fn cmd_check(model: PathBuf, set: Vec<(String, f64)>, dump_ir: bool) -> i32 {
+fn ms(d: std::time::Duration) -> String {
+    format!("{:.2} ms", d.as_secs_f64() * 1e3)
+}
+
+fn cmd_check(
+    model: PathBuf,
+    set: Vec<(String, f64)>,
+    dump_ir: bool,
+    jit: bool,
+    timings: bool,
+) -> i32 {
     let display = model.display().to_string();
     let opts = Options { overrides: set };
     let (source, checked) = match check::check_file(&model, &opts) {
@@ -105,9 +129,103 @@ fn cmd_check(model: PathBuf, set: Vec<(String, f64)>, dump_ir: bool) -> i32 {
     };
     if dump_ir {
         print!("{}", polymorph::ir::dump::dump(&ir));
-        return exit::OK;
     }
+    let specs = kernel_specs(&ir);
+    let compiled = if jit {
+        match codegen::compile(&ir.arena, &specs) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                report_ice(&e, &specs, &display, &source);
+                return exit::INVALID;
+            }
+        }
+    } else {
+        None
+    };
     let (text, stable) = polymorph::report::summary(&ir, &source, &display);
-    print!("{text}");
+    if !dump_ir {
+        print!("{text}");
+    }
+    let kernels: Vec<String> = specs
+        .iter()
+        .map(|spec| {
+            let k = Kernel::new(&ir.arena, spec);
+            let n = k.computed.len();
+            if n == 0 {
+                format!("{} (constant: folded, never called)", spec.role.name())
+            } else {
+                format!(
+                    "{} ({n} of {} outputs from {} inputs)",
+                    spec.role.name(),
+                    k.outputs.len(),
+                    k.inputs.len()
+                )
+            }
+        })
+        .collect();
+    let how = if jit {
+        "compiled with Cranelift"
+    } else {
+        "interpreted (--no-jit)"
+    };
+    if !dump_ir {
+        println!(
+            "kernels    {how}: {}",
+            if kernels.is_empty() {
+                "none".into()
+            } else {
+                kernels.join(", ")
+            }
+        );
+    }
+    if timings {
+        println!(
+            "timings    parse {}, check {}",
+            ms(checked.parse_time),
+            ms(checked.check_time)
+        );
+        if let Some(c) = &compiled {
+            let mut total = c.finalize_time;
+            let parts: Vec<String> = c
+                .kernels
+                .iter()
+                .map(|k| {
+                    total += k.compile_time;
+                    format!("{} {}", k.kernel.role.name(), ms(k.compile_time))
+                })
+                .collect();
+            println!(
+                "           jit {}, link {}; all kernels {}",
+                parts.join(", "),
+                ms(c.finalize_time),
+                ms(total)
+            );
+        }
+    }
     if stable { exit::OK } else { exit::INVALID }
+}
+
+/// A code generator failure is our bug: say so, with the kernel and the model text it came from.
+fn report_ice(e: &codegen::JitError, specs: &[KernelSpec], display: &str, source: &str) {
+    let span = specs
+        .iter()
+        .find(|s| s.role.name() == e.kernel)
+        .and_then(|s| s.span);
+    let mut d = Diagnostic::error(
+        "pm::internal",
+        format!("internal compiler error in the {} kernel", e.kernel),
+    )
+    .help(format!(
+        "this is a bug in PolyMorph, not in your model; please report it with the model file. \
+             `--no-jit` runs the interpreter instead. Details: {}",
+        e.message.lines().next().unwrap_or("")
+    ));
+    if let Some(sp) = span {
+        d = d.at(sp, "while compiling this");
+    }
+    print_diagnostics(&[d], display, source);
+    eprintln!(
+        "internal compiler error: the {} kernel failed to compile",
+        e.kernel
+    );
 }

@@ -111,15 +111,29 @@ fn check_robust(src: &str) {
     let path = model_dir().join("fuzz.pm");
     let start = Instant::now();
     let checked = check_source(src, &path, &Options::default());
-    assert!(start.elapsed() < Duration::from_secs(5), "the checker took {:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "the checker took {:?}",
+        start.elapsed()
+    );
     for d in checked.diagnostics.iter().filter(|d| d.is_error()) {
-        let label = d.primary.as_ref().unwrap_or_else(|| panic!("error without a location: {d:?}\n--- input:\n{src}"));
-        assert!(label.span.start <= label.span.end && label.span.end <= src.len(), "span out of the text: {d:?}");
+        let label = d
+            .primary
+            .as_ref()
+            .unwrap_or_else(|| panic!("error without a location: {d:?}\n--- input:\n{src}"));
+        assert!(
+            label.span.start <= label.span.end && label.span.end <= src.len(),
+            "span out of the text: {d:?}"
+        );
         assert!(!d.message.is_empty());
     }
     assert_eq!(checked.ir.is_some(), !checked.has_errors());
     // Rendering never fails either.
-    let _ = polymorph::lang::diagnostics::Renderer::plain().render_all(&checked.diagnostics, "fuzz.pm", src);
+    let _ = polymorph::lang::diagnostics::Renderer::plain().render_all(
+        &checked.diagnostics,
+        "fuzz.pm",
+        src,
+    );
 }
 
 proptest! {

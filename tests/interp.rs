@@ -19,7 +19,8 @@ fn model(expr: &str) -> String {
 /// Evaluates `expr` at a grid node with u, v, w given (x = 0.25, y = 0.75, t = 2).
 fn eval(expr: &str, u: f64, v: f64, w: f64) -> f64 {
     let c = check_source(&model(expr), Path::new("t.pm"), &Options::default());
-    let ir = c.ir.unwrap_or_else(|| panic!("`{expr}` does not check: {:?}", c.diagnostics));
+    let ir =
+        c.ir.unwrap_or_else(|| panic!("`{expr}` does not check: {:?}", c.diagnostics));
     let env = |i: Input| match i {
         Input::Species(0) => u,
         Input::Species(1) => v,
@@ -70,7 +71,10 @@ fn replace_names(expr: &str, subs: &[(&str, String)]) -> String {
         word.clear();
     };
     for ch in expr.chars() {
-        if ch.is_alphanumeric() || ch == '_' || (ch == '.' && !word.is_empty() && word.chars().all(|c| c.is_ascii_digit())) {
+        if ch.is_alphanumeric()
+            || ch == '_'
+            || (ch == '.' && !word.is_empty() && word.chars().all(|c| c.is_ascii_digit()))
+        {
             word.push(ch);
         } else {
             flush(&mut word, &mut out);
@@ -168,15 +172,29 @@ fn vector_operations() {
     assert_eq!(both("(vec(v, w) * u).x", 2.0, 3.0, 4.0), 6.0);
     assert_eq!(both("(vec(v, w) / u).y", 2.0, 3.0, 4.0), 2.0);
     assert_eq!(both("(-vec(u, v)).x", 2.0, 3.0, 0.0), -2.0);
-    assert_eq!(both("(if u > 0 { vec(1, 2) } else { vec(3, 4) }).y", -1.0, 0.0, 0.0), 4.0);
+    assert_eq!(
+        both(
+            "(if u > 0 { vec(1, 2) } else { vec(3, 4) }).y",
+            -1.0,
+            0.0,
+            0.0
+        ),
+        4.0
+    );
 }
 
 #[test]
 fn positions_time_and_cell_types() {
-    assert_eq!(eval("x + 10 * y + 100 * t", 0.0, 0.0, 0.0), 0.25 + 7.5 + 200.0);
+    assert_eq!(
+        eval("x + 10 * y + 100 * t", 0.0, 0.0, 0.0),
+        0.25 + 7.5 + 200.0
+    );
     assert_eq!(eval("inside * 3", 0.0, 0.0, 0.0), 3.0);
     // Type labels are constants; comparing two labels folds.
-    assert_eq!(eval("(founder == founder) + (founder == other)", 0.0, 0.0, 0.0), 1.0);
+    assert_eq!(
+        eval("(founder == founder) + (founder == other)", 0.0, 0.0, 0.0),
+        1.0
+    );
 }
 
 #[test]
@@ -207,7 +225,11 @@ fn nan_and_inf_propagate() {
 
 #[test]
 fn derivative_for_decay_rates() {
-    let c = check_source(&model("-3 * r + u * r ^ 2"), Path::new("t.pm"), &Options::default());
+    let c = check_source(
+        &model("-3 * r + u * r ^ 2"),
+        Path::new("t.pm"),
+        &Options::default(),
+    );
     let ir = c.ir.unwrap();
     let env = |i: Input| match i {
         Input::Species(0) => 2.0,

@@ -25,14 +25,21 @@ fn check(path: &Path) -> polymorph::ir::ModelIr {
         &path.display().to_string(),
         &source,
     );
-    assert!(checked.diagnostics.is_empty(), "{} has diagnostics:\n{text}", path.display());
+    assert!(
+        checked.diagnostics.is_empty(),
+        "{} has diagnostics:\n{text}",
+        path.display()
+    );
     checked.ir.expect("no errors, so an IR")
 }
 
 #[test]
 fn every_bundled_model_checks_and_its_ir_is_stable() {
     let models = models();
-    assert!(models.len() >= 3, "the default scene, a Turing model and a chemotaxis model");
+    assert!(
+        models.len() >= 3,
+        "the default scene, a Turing model and a chemotaxis model"
+    );
     for path in models {
         let ir = check(&path);
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
@@ -44,7 +51,10 @@ fn every_bundled_model_checks_and_its_ir_is_stable() {
 fn default_scene_figures() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
     let ir = check(&path);
-    assert_eq!((ir.domain.nx, ir.domain.ny, ir.domain.nodes()), (101, 101, 10201));
+    assert_eq!(
+        (ir.domain.nx, ir.domain.ny, ir.domain.nodes()),
+        (101, 101, 10201)
+    );
     assert_eq!(ir.time.steps, 100_000);
     assert_eq!((ir.time.frames, ir.time.every), (100, 1000));
     assert_eq!(ir.species.len(), 2);
@@ -70,10 +80,18 @@ fn check_command_reports_grid_steps_and_verdict() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("101 x 101 = 10201 grid nodes"), "{stdout}");
     assert!(stdout.contains("100000 steps"), "{stdout}");
-    assert!(stdout.contains("= 0.0711 at D = 32, 0.142 at the cap D = 64; limit 0.5: ok"), "{stdout}");
+    assert!(
+        stdout.contains("= 0.0711 at D = 32, 0.142 at the cap D = 64; limit 0.5: ok"),
+        "{stdout}"
+    );
     assert!(stdout.contains("verdict    stable"), "{stdout}");
     insta::assert_snapshot!("check_morphogen_growth", stdout);
 }
@@ -81,7 +99,9 @@ fn check_command_reports_grid_steps_and_verdict() {
 #[test]
 fn set_overrides_a_param_and_everything_that_uses_it() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
-    let opts = Options { overrides: vec![("T".into(), 20.0)] };
+    let opts = Options {
+        overrides: vec![("T".into(), 20.0)],
+    };
     let (_, checked) = check_file(&path, &opts).unwrap();
     let ir = checked.ir.unwrap();
     assert_eq!(ir.time.steps, 200_000);
@@ -99,16 +119,32 @@ fn unstable_explicit_scheme_is_refused_by_check() {
          species c { diffusivity = 1; reaction = -300 * c }\n",
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_polymorph")).arg("check").arg(&model).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+        .arg("check")
+        .arg(&model)
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
-    assert!(stdout.contains("diffusion number D dt (1/dx^2 + alpha/dy^2) = 2 at D = 1; limit 0.5: UNSTABLE"), "{stdout}");
-    assert!(stdout.contains("decay number k dt = 3 (largest decay rate k = 300); limit 2: UNSTABLE"), "{stdout}");
+    assert!(
+        stdout.contains(
+            "diffusion number D dt (1/dx^2 + alpha/dy^2) = 2 at D = 1; limit 0.5: UNSTABLE"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("decay number k dt = 3 (largest decay rate k = 300); limit 2: UNSTABLE"),
+        "{stdout}"
+    );
     assert!(stdout.contains("verdict    UNSTABLE"), "{stdout}");
 }
 
 fn tempdir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("polymorph-test-{}-{:?}", std::process::id(), std::thread::current().id()));
+    let d = std::env::temp_dir().join(format!(
+        "polymorph-test-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
     std::fs::create_dir_all(&d).unwrap();
     d
 }

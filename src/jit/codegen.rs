@@ -138,6 +138,9 @@ pub fn compile(arena: &Arena, specs: &[KernelSpec]) -> Result<Compiled, JitError
         math.insert(name, id);
     }
 
+    // Test hook: POLYMORPH_JIT_FAULT=<role> emits an ill-typed instruction into that kernel, so
+    // that tests can see how a code generator bug reaches the user.
+    let fault = std::env::var("POLYMORPH_JIT_FAULT").ok();
     let mut ctx = module.make_context();
     let mut fctx = FunctionBuilderContext::new();
     let mut pending = Vec::new();
@@ -154,10 +157,22 @@ pub fn compile(arena: &Arena, specs: &[KernelSpec]) -> Result<Compiled, JitError
                 .declare_function(&format!("pm_kernel_{i}_{name}"), Linkage::Local, &sig)
                 .map_err(|e| isa_error(name, e))?;
             ctx.func.signature = sig;
-            build(&mut module, &mut ctx.func, &mut fctx, arena, &kernel, &math);
+            let inject = fault.as_deref() == Some(name);
+            build(
+                &mut module,
+                &mut ctx.func,
+                &mut fctx,
+                arena,
+                &kernel,
+                &math,
+                inject,
+            );
             module.define_function(id, &mut ctx).map_err(|e| JitError {
                 kernel: name.to_string(),
-                message: format!("{e:?}"),
+                message: match e {
+                    cranelift_module::ModuleError::Compilation(c) => format!("{c}"),
+                    other => format!("{other}"),
+                },
             })?;
             module.clear_context(&mut ctx);
             Some(id)
@@ -197,6 +212,7 @@ fn build(
     arena: &Arena,
     kernel: &Kernel,
     math: &HashMap<&'static str, FuncId>,
+    inject_fault: bool,
 ) {
     let ptr = module.target_config().pointer_type();
     let mut b = FunctionBuilder::new(func, fctx);
@@ -320,6 +336,10 @@ fn build(
             v = b.ins().select(v, one, zero);
         }
         b.ins().store(mem, v, ptrs[ni + j], 0);
+    }
+    if inject_fault {
+        let x = b.ins().f64const(1.0);
+        b.ins().iadd(i, x);
     }
     let next = b.ins().iadd_imm_u(i, 1);
     let mut args: Vec<cranelift_codegen::ir::BlockArg> = vec![next.into()];

@@ -18,6 +18,7 @@
 
 use crate::ir::expr::{Arena, Handle, Input, Ty};
 use crate::ir::model::{Action, Boundary, CellValue, ModelIr, Side, Trigger};
+use crate::lang::ast::Span;
 
 /// An input array: base pointer and stride in elements.
 #[repr(C)]
@@ -98,6 +99,8 @@ pub struct KernelSpec {
     pub role: Role,
     /// (output name, root) in output order, e.g. ("c1", reaction of c1).
     pub outputs: Vec<(String, Handle)>,
+    /// Where in the model the kernel's first expression is written (for error reports).
+    pub span: Option<Span>,
 }
 
 /// One output of a kernel.
@@ -164,7 +167,11 @@ pub fn kernel_specs(ir: &ModelIr) -> Vec<KernelSpec> {
     let mut specs = Vec::new();
     let mut push = |role, outputs: Vec<(String, Handle)>| {
         if !outputs.is_empty() {
-            specs.push(KernelSpec { role, outputs });
+            specs.push(KernelSpec {
+                role,
+                outputs,
+                span: None,
+            });
         }
     };
     push(
@@ -237,6 +244,17 @@ pub fn kernel_specs(ir: &ModelIr) -> Vec<KernelSpec> {
     }
     push(Role::Event, event);
     push(Role::Remove, remove);
+    for spec in &mut specs {
+        spec.span = match spec.role {
+            Role::Node | Role::Initial | Role::Boundary => ir
+                .species
+                .first()
+                .map(|s| s.reaction_span.unwrap_or(s.span)),
+            Role::Cell => ir.cell_rules.first().map(|r| r.1.span),
+            Role::Pair => ir.pair_rules.first().map(|r| r.1.span),
+            Role::Event | Role::Remove => ir.events.first().map(|e| e.span),
+        };
+    }
     specs
 }
 

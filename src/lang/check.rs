@@ -3,7 +3,7 @@
 //! finds (not just the first) and never panics, whatever the input.
 
 use super::ast::{self, Expr, ExprKind, Ident, ItemKind, Setting, Span};
-use super::diagnostics::{Diagnostic, suggest};
+use super::diagnostics::{self, Diagnostic};
 use super::parse;
 use crate::io::off;
 use crate::ir::expr::{Arena, BinOp, CellAttr, CellRef, Handle, Input, Ty, UnOp};
@@ -22,6 +22,9 @@ pub struct Options {
 pub struct Checked {
     pub ir: Option<ModelIr>,
     pub diagnostics: Vec<Diagnostic>,
+    /// Wall time of parsing and of checking (name resolution, typing, lowering).
+    pub parse_time: std::time::Duration,
+    pub check_time: std::time::Duration,
 }
 
 impl Checked {
@@ -57,16 +60,22 @@ pub fn io_reason(e: &std::io::Error) -> String {
 
 /// Checks model text; `file` locates the files it loads (relative to its folder).
 pub fn check_source(source: &str, file: &Path, opts: &Options) -> Checked {
-    let ast = match parse::parse(source) {
+    let start = std::time::Instant::now();
+    let parsed = parse::parse(source);
+    let parse_time = start.elapsed();
+    let ast = match parsed {
         Ok(ast) => ast,
         Err(d) => {
             return Checked {
                 ir: None,
                 diagnostics: vec![d],
+                parse_time,
+                check_time: std::time::Duration::ZERO,
             };
         }
     };
-    let mut cx = Checker::new(file, opts);
+    let start = std::time::Instant::now();
+    let mut cx = Checker::new(file, opts, source);
     let ir = cx.model(&ast);
     // Whole-model problems (a missing block) point at the model's first line.
     let head = ast.name.as_ref().map_or_else(
@@ -85,6 +94,8 @@ pub fn check_source(source: &str, file: &Path, opts: &Options) -> Checked {
     Checked {
         ir: if has_errors { None } else { ir },
         diagnostics: cx.diags,
+        parse_time,
+        check_time: start.elapsed(),
     }
 }
 
@@ -112,7 +123,7 @@ enum Scope {
 impl Scope {
     fn describe(self) -> &'static str {
         match self {
-            Scope::Const => "a constant",
+            Scope::Const => "a constant (a value fixed before the run starts)",
             Scope::Node => "a reaction (evaluated at each grid node)",
             Scope::Initial => "an initial condition (evaluated at each grid node at t = 0)",
             Scope::Boundary => "a boundary value (evaluated along the domain's edge)",
@@ -188,6 +199,15 @@ enum NameKind {
 struct Checker<'a> {
     file: &'a Path,
     opts: &'a Options,
+    source: &'a str,
+    /// Where "the model has no `time` block" points: the model's name, or the file's start.
+    model_span: Span,
+    /// Names that an unknown block seems to declare (`specie c1 { ... }`): already reported
+    /// with the block, so their uses are not reported again as unknown.
+    shadowed: Vec<String>,
+    /// The keys that the last `settings` call suggested for unknown ones (`ends` -> `end`):
+    /// a missing `end` is then not reported again.
+    suggested: Vec<String>,
     diags: Vec<Diagnostic>,
     arena: Arena,
     names: HashMap<String, (NameKind, Span)>,
@@ -204,11 +224,80 @@ fn err(code: &'static str, msg: impl Into<String>) -> Diagnostic {
     Diagnostic::error(code, msg)
 }
 
+/// The closest candidate to a likely typo; a candidate that differs only in case wins (`k`
+/// for `K`), since short names are otherwise all "close" to each other.
+fn did_you_mean<'c>(name: &str, candidates: impl IntoIterator<Item = &'c str>) -> Option<&'c str> {
+    let candidates: Vec<&str> = candidates.into_iter().collect();
+    if let Some(c) = candidates
+        .iter()
+        .find(|c| **c != name && c.eq_ignore_ascii_case(name))
+    {
+        return Some(c);
+    }
+    diagnostics::did_you_mean(name, candidates.iter().copied())
+}
+
+/// A "did you mean" hint, or the list of what is allowed when nothing is close.
+fn suggest(name: &str, candidates: &[&str], what: &str) -> Option<String> {
+    match did_you_mean(name, candidates.iter().copied()) {
+        Some(c) => Some(format!("did you mean `{c}`?")),
+        None => diagnostics::suggest(name, candidates, what),
+    }
+}
+
+/// A grid spacing close to `h` that divides `width` into a whole number of cells and is short
+/// to write (0.3125 rather than 0.30303...), with that number of cells.
+fn nice_spacing(width: f64, h: f64) -> (f64, u64) {
+    let n = (width / h).round().clamp(1.0, 1e12) as u64;
+    // Short when it has at most four significant digits.
+    let short_enough = |cells: u64| {
+        let g = width / cells as f64;
+        let shortened: f64 = format!("{g:.3e}").parse().unwrap_or(f64::NAN);
+        ((shortened - g).abs() <= 1e-12 * g.abs()).then_some((g, cells))
+    };
+    // The nearest cell counts first, a bounded search either side.
+    for d in 0..=n.min(1000) {
+        let below = n.checked_sub(d).filter(|&c| c >= 1).and_then(short_enough);
+        let above = short_enough(n + d);
+        match (below, above) {
+            (Some(x), Some(y)) => {
+                return if (x.0 - h).abs() <= (y.0 - h).abs() {
+                    x
+                } else {
+                    y
+                };
+            }
+            (Some(x), None) | (None, Some(x)) => return x,
+            (None, None) => {}
+        }
+    }
+    (width / n as f64, n)
+}
+
+/// A number as a person would write it: at most 10 significant digits, so that
+/// 1000.2500000000001 shows as 1000.25.
+fn short(x: f64) -> String {
+    digits(x, 10)
+}
+
+/// `x` rounded to `d` significant digits.
+fn digits(x: f64, d: usize) -> String {
+    if !x.is_finite() || d == 0 {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.*e}", d - 1).parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
 impl<'a> Checker<'a> {
-    fn new(file: &'a Path, opts: &'a Options) -> Self {
+    fn new(file: &'a Path, opts: &'a Options, source: &'a str) -> Self {
         Checker {
             file,
             opts,
+            source,
+            model_span: Span::new(0, 0),
+            shadowed: Vec::new(),
+            suggested: Vec::new(),
             diags: Vec::new(),
             arena: Arena::new(),
             names: HashMap::new(),
@@ -223,6 +312,15 @@ impl<'a> Checker<'a> {
 
     fn report(&mut self, d: Diagnostic) {
         self.diags.push(d);
+    }
+
+    /// The source text of a span, with its parentheses and outer spaces taken off.
+    fn text(&self, span: Span) -> &'a str {
+        let t = self.source.get(span.start..span.end).unwrap_or("").trim();
+        match t.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
+            Some(inner) if !inner.contains([')', '(']) => inner.trim(),
+            _ => t,
+        }
     }
 
     // ---- declarations -------------------------------------------------------------------
@@ -254,6 +352,9 @@ impl<'a> Checker<'a> {
     }
 
     fn model(&mut self, m: &ast::Model) -> Option<ModelIr> {
+        if let Some(n) = &m.name {
+            self.model_span = n.span;
+        }
         let name = m.name.as_ref().map(|n| n.name.clone()).unwrap_or_else(|| {
             self.file
                 .file_stem()
@@ -297,6 +398,16 @@ impl<'a> Checker<'a> {
                         .at(id.span, "not a block of the language")
                         .help_opt(suggest(&id.name, &known, "the blocks are"));
                     self.report(d);
+                    // `specie c1 { ... }`: `c1` is meant to be declared; do not report each
+                    // of its uses too.
+                    let rest = self.source.get(id.span.end..item.span.end).unwrap_or("");
+                    let rest = rest.trim_start();
+                    let n = rest
+                        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                        .unwrap_or(rest.len());
+                    if n > 0 && !rest.starts_with(|c: char| c.is_ascii_digit()) {
+                        self.shadowed.push(rest[..n].to_string());
+                    }
                     continue;
                 }
                 _ => continue,
@@ -461,7 +572,8 @@ impl<'a> Checker<'a> {
                     Some(&(_, v)) => v,
                     None => {
                         self.params_ready = i;
-                        self.const_expr(value, "a param").unwrap_or(f64::NAN)
+                        self.const_expr(value, &format!("the param `{}`", name.name))
+                            .unwrap_or(f64::NAN)
                     }
                 };
                 self.params[i].value = v;
@@ -582,9 +694,27 @@ impl<'a> Checker<'a> {
         allowed: &[&str],
         block: &str,
     ) -> HashMap<String, &'s Setting> {
+        self.settings_also(settings, allowed, &[], block)
+    }
+
+    /// As [`Self::settings`]; `also` are further keys of the block that the grammar reads
+    /// apart (`diffusivity`, `boundary` in a species), offered as suggestions.
+    fn settings_also<'s>(
+        &mut self,
+        settings: &'s [Setting],
+        allowed: &[&str],
+        also: &[&str],
+        block: &str,
+    ) -> HashMap<String, &'s Setting> {
         let mut map: HashMap<String, &Setting> = HashMap::new();
+        self.suggested.clear();
+        let mut all: Vec<&str> = allowed.to_vec();
+        all.extend_from_slice(also);
         for s in settings {
             if !allowed.contains(&s.key.name.as_str()) {
+                if let Some(c) = did_you_mean(&s.key.name, all.iter().copied()) {
+                    self.suggested.push(c.to_string());
+                }
                 let d = err(
                     "pm::unknown-setting",
                     format!("`{}` is not a setting of `{block}`", s.key.name),
@@ -592,7 +722,7 @@ impl<'a> Checker<'a> {
                 .at(s.key.span, "unknown setting")
                 .help_opt(suggest(
                     &s.key.name,
-                    allowed,
+                    &all,
                     &format!("the settings of `{block}` are"),
                 ));
                 self.report(d);
@@ -627,15 +757,34 @@ impl<'a> Checker<'a> {
         if v > 0.0 {
             Some(v)
         } else {
-            self.report(
-                err(
-                    "pm::out-of-range",
-                    format!("{what} must be positive, but it is {v}"),
-                )
-                .at(span, "not positive")
-                .help(hint.to_string()),
-            );
+            let d = err(
+                "pm::out-of-range",
+                format!("{what} must be positive, but it is {}", short(v)),
+            )
+            .at(span, "not positive")
+            .help(hint.to_string());
+            let d = self.with_param_origin(d, span);
+            self.report(d);
             None
+        }
+    }
+
+    /// When the value at `span` is a param's name, adds where that param got its value: its
+    /// definition, or the `--set` that replaced it.
+    fn with_param_origin(&self, d: Diagnostic, span: Span) -> Diagnostic {
+        let text = self.text(span);
+        let Some(p) = self.params.iter().find(|p| p.name == text) else {
+            return d;
+        };
+        match self.opts.overrides.iter().rev().find(|(n, _)| *n == p.name) {
+            Some((n, v)) => {
+                let help = d.help.clone().unwrap_or_default();
+                d.help(format!("{help} (`{n}` is {v} from `--set {n}={v}`)"))
+            }
+            None => d.also(
+                p.span,
+                format!("`{}` is set to {} here", p.name, short(p.value)),
+            ),
         }
     }
 
@@ -659,6 +808,7 @@ impl<'a> Checker<'a> {
         let Some(item) = item else {
             self.report(
                 err("pm::missing-block", "the model has no `time` block")
+                    .at(self.model_span, "this model has no `time` block")
                     .help("add e.g. `time { dt = 1e-4; end = 10; frames = 100 }`"),
             );
             return None;
@@ -667,8 +817,9 @@ impl<'a> Checker<'a> {
             return None;
         };
         let s = self.settings(settings, &["dt", "end", "steps", "frames"], "time");
+        let suggested = std::mem::take(&mut self.suggested);
         let dt = self.const_setting(s.get("dt"));
-        if s.get("dt").is_none() {
+        if s.get("dt").is_none() && !suggested.iter().any(|k| k == "dt") {
             self.report(
                 err(
                     "pm::missing-setting",
@@ -689,22 +840,22 @@ impl<'a> Checker<'a> {
             (Some(_), Some(_)) => {
                 self.report(
                     err("pm::conflict", "`time` sets both `end` and `steps`")
-                        .at(s["steps"].key.span, "one of the two")
-                        .also(s["end"].key.span, "")
+                        .at(s["steps"].key.span, "the number of steps")
+                        .also(s["end"].key.span, "the end time")
                         .help("give either the end time or the number of steps"),
                 );
                 return None;
             }
             (Some((e, span)), None) => {
                 if e <= 0.0 || !e.is_finite() {
-                    self.report(
-                        err(
-                            "pm::out-of-range",
-                            format!("the end time must be positive, but it is {e}"),
-                        )
-                        .at(span, "not positive")
-                        .help("simulations run forward from t = 0, e.g. `end = 10`"),
-                    );
+                    let d = err(
+                        "pm::out-of-range",
+                        format!("the end time must be positive, but it is {}", short(e)),
+                    )
+                    .at(span, "not positive")
+                    .help("simulations run forward from t = 0, e.g. `end = 10`");
+                    let d = self.with_param_origin(d, span);
+                    self.report(d);
                     return None;
                 }
                 let n = e / dt;
@@ -713,10 +864,19 @@ impl<'a> Checker<'a> {
                     self.report(
                         err(
                             "pm::out-of-range",
-                            format!("the end time {e} is not a whole number of time steps dt = {dt} ({n} steps)"),
+                            format!(
+                                "the end time {} is not a whole number of time steps dt = {}: it is {} steps",
+                                short(e),
+                                short(dt),
+                                digits(n, 8)
+                            ),
                         )
                         .at(span, "not a multiple of dt")
-                        .help(format!("use `end = {}` or `steps = {}`", r.max(1.0) * dt, r.max(1.0))),
+                        .help(format!(
+                            "use `end = {}` or `steps = {}`",
+                            short(r.max(1.0) * dt),
+                            r.max(1.0)
+                        )),
                     );
                     return None;
                 }
@@ -731,6 +891,9 @@ impl<'a> Checker<'a> {
             }
             (None, Some(_)) => self.whole(steps_v, "`steps`")?,
             (None, None) => {
+                if suggested.iter().any(|k| k == "end" || k == "steps") {
+                    return None;
+                }
                 self.report(
                     err(
                         "pm::missing-setting",
@@ -806,6 +969,7 @@ impl<'a> Checker<'a> {
         let Some(item) = item else {
             self.report(
                 err("pm::missing-block", "the model has no `domain` block")
+                    .at(self.model_span, "this model has no `domain` block")
                     .help("add e.g. `domain { x = -15 .. 15; y = -15 .. 15; dx = 0.3 }`"),
             );
             return None;
@@ -843,7 +1007,7 @@ impl<'a> Checker<'a> {
             *slot = Some(r);
         }
         let s = self.settings(settings, &["dx", "dy"], "domain");
-        let mut ok = true;
+        let suggested = std::mem::take(&mut self.suggested);
         let range =
             |cx: &mut Self, r: Option<&ast::RangeSetting>, axis: &str| -> Option<(f64, f64)> {
                 let Some(r) = r else {
@@ -879,7 +1043,7 @@ impl<'a> Checker<'a> {
             };
         let x = range(self, xr, "x");
         let y = range(self, yr, "y");
-        if s.get("dx").is_none() {
+        if s.get("dx").is_none() && !suggested.iter().any(|k| k == "dx") {
             self.report(
                 err(
                     "pm::missing-setting",
@@ -907,35 +1071,64 @@ impl<'a> Checker<'a> {
             None => dx,
         };
         let (x, y, dx, dy) = (x?, y?, dx?, dy?);
-        let mut count = |cx: &mut Self,
-                         (lo, hi): (f64, f64),
-                         h: f64,
-                         name: &str,
-                         span: Span|
-         -> usize {
-            let n = (hi - lo) / h;
+        let dy_given = s.contains_key("dy");
+        let count = |cx: &mut Self,
+                     (lo, hi): (f64, f64),
+                     h: f64,
+                     axis: &str,
+                     name: &str,
+                     span: Span|
+         -> Option<usize> {
+            let w = hi - lo;
+            let n = w / h;
             let r = n.round();
             if (n - r).abs() > 1e-6 * r.max(1.0) || r < 1.0 {
-                ok = false;
+                let (good, cells) = nice_spacing(w, h);
+                let shared = if axis == "height" && !dy_given {
+                    " (`dy` is `dx` when not given)"
+                } else {
+                    ""
+                };
                 cx.report(
                     err(
                         "pm::out-of-range",
-                        format!("the domain's width {} is not a whole number of grid spacings {name} = {h} ({n:.4} spacings)", hi - lo),
+                        format!(
+                            "the domain's {axis} {} is not a whole number of grid spacings {name} = {}{shared}: it is {} spacings",
+                            short(w),
+                            short(h),
+                            digits(n, 6)
+                        ),
                     )
                     .at(span, "does not divide the domain")
-                    .help(format!("use `{name} = {}` ({} spacings)", (hi - lo) / r.max(1.0), r.max(1.0))),
+                    .help(format!(
+                        "use e.g. `{name} = {}` ({cells} spacings), or change the domain",
+                        short(good)
+                    )),
                 );
-                return 0;
+                return None;
             }
-            r as usize + 1
+            Some(r as usize + 1)
         };
         let dx_span = s.get("dx").map(|s| s.value.span).unwrap_or(item.head);
         let dy_span = s.get("dy").map(|s| s.value.span).unwrap_or(dx_span);
-        let nx = count(self, x, dx, "dx", dx_span);
-        let ny = count(self, y, dy, "dy", dy_span);
-        if !ok {
+        let nx = count(self, x, dx, "width", "dx", dx_span);
+        // Without `dy`, a width and a height that dx fails alike are one mistake.
+        let same = !dy_given && ((x.1 - x.0) - (y.1 - y.0)).abs() <= 1e-12 * (x.1 - x.0).abs();
+        let ny = if nx.is_none() && same {
+            None
+        } else {
+            count(
+                self,
+                y,
+                dy,
+                "height",
+                if dy_given { "dy" } else { "dx" },
+                dy_span,
+            )
+        };
+        let (Some(nx), Some(ny)) = (nx, ny) else {
             return None;
-        }
+        };
         if (nx as f64) * (ny as f64) > 1e9 {
             self.report(
                 err(
@@ -1016,25 +1209,42 @@ impl<'a> Checker<'a> {
                             vertices: t.vertex_count(),
                         })
                     }
+                    Err(e) if e.line == 0 => {
+                        // The file cannot be read at all: say so in the model's terms (the
+                        // reader's own help speaks of the current directory, which is not
+                        // where the path is looked up).
+                        let folder = if base.as_os_str().is_empty() {
+                            "the current folder".to_string()
+                        } else {
+                            format!("`{}`", base.display())
+                        };
+                        let d = if !full.exists() {
+                            err(
+                                "pm::tissue-file",
+                                format!("the tissue file `{path}` does not exist"),
+                            )
+                            .at(*span, "no such file")
+                            .help(format!(
+                                "looked for `{}`: the path is relative to the model file's folder {folder}",
+                                full.display()
+                            ))
+                        } else {
+                            let reason = e.message.rsplit(": ").next().unwrap_or(&e.message);
+                            err(
+                                "pm::tissue-file",
+                                format!("cannot read the tissue file `{path}`: {reason}"),
+                            )
+                            .at(*span, "cannot be read")
+                            .help_opt(e.help.clone())
+                        };
+                        self.report(d);
+                        None
+                    }
                     Err(e) => {
-                        let missing = e.line == 0;
-                        let d = err("pm::tissue-file", e.to_string()).at(
-                            *span,
-                            if missing {
-                                "cannot be read"
-                            } else {
-                                "this file is invalid"
-                            },
-                        );
-                        let help = e.help.clone().or_else(|| {
-                            missing.then(|| {
-                                format!(
-                                    "the path is relative to the model file's folder `{}`",
-                                    base.display()
-                                )
-                            })
-                        });
-                        self.report(d.help_opt(help));
+                        let d = err("pm::tissue-file", e.to_string())
+                            .at(*span, "this file is invalid")
+                            .help_opt(e.help.clone());
+                        self.report(d);
                         None
                     }
                 }
@@ -1054,7 +1264,8 @@ impl<'a> Checker<'a> {
                         if n < 3 {
                             self.report(
                                 err("pm::out-of-range", "a circle needs at least 3 vertices")
-                                    .at(a[1].1, "too few"),
+                                    .at(a[1].1, "too few")
+                                    .help("e.g. `circle(radius: 1, vertices: 40)`"),
                             );
                             return None;
                         }
@@ -1544,7 +1755,7 @@ impl<'a> Checker<'a> {
                     if !fields.contains(&f.name) {
                         fields.push(f.name.clone());
                     }
-                } else {
+                } else if !self.shadowed.contains(&f.name) {
                     let d = err(
                         "pm::unknown-name",
                         format!("`{}` is not a {} output field", f.name, l.key.name),
@@ -1744,10 +1955,11 @@ impl<'a> Checker<'a> {
                     check_d(self, x, e.span);
                     (CellValue::Sampled(Distribution::Constant(x)), x)
                 } else {
+                    let text = self.text(e.span);
                     self.report(
                         err("pm::not-constant", format!("a {what} given as one value must be a constant"))
                             .at(e.span, "varies")
-                            .help("give separate values: `{ inside = <expression of the cell>; outside = <number> }`"),
+                            .help(format!("give the value inside cells and a constant background apart: `{{ inside = {text}; outside = 0 }}`")),
                     );
                     (CellValue::Sampled(Distribution::Constant(0.0)), 0.0)
                 }
@@ -1760,9 +1972,14 @@ impl<'a> Checker<'a> {
                         "inside" => true,
                         "outside" => false,
                         other => {
-                            let dd = err("pm::unknown-setting", format!("`{other}` is not a region"))
-                                .at(d.name.span, "unknown region")
-                                .help("a coefficient has the regions `inside` (cells) and `outside` (background)");
+                            let hint = match did_you_mean(other, ["inside", "outside"]) {
+                                Some(c) => format!("did you mean `{c}`? A coefficient has the regions `inside` (cells) and `outside` (background)"),
+                                None => "a coefficient has the regions `inside` (cells) and `outside` (background)".into(),
+                            };
+                            let dd =
+                                err("pm::unknown-setting", format!("`{other}` is not a region"))
+                                    .at(d.name.span, "unknown region")
+                                    .help(hint);
                             self.report(dd);
                             continue;
                         }
@@ -1926,9 +2143,10 @@ impl<'a> Checker<'a> {
                 ast::SpeciesItem::Setting(s) => settings.push(s.clone()),
             }
         }
-        let s = self.settings(
+        let s = self.settings_also(
             &settings,
             &["anisotropy", "initial", "advection", "reaction"],
+            &["diffusivity", "boundary"],
             "species",
         );
         let anisotropy = match s.get("anisotropy") {
@@ -2065,27 +2283,37 @@ impl<'a> Checker<'a> {
                 },
                 (CellRuleKind::Acceleration | CellRuleKind::Type, _)
                 | (_, Val::V(..) | Val::T(_)) => {
-                    let expected = match kind {
-                        CellRuleKind::Acceleration => {
-                            "a vector, e.g. `500 * grad(c2)` or `vec(1, 0)`"
-                        }
-                        CellRuleKind::Type => {
-                            "a cell type, e.g. `if c1 < 0.01 { differentiated } else { cell.type }`"
-                        }
-                        _ => "a number",
+                    let (expected, help) = match kind {
+                        CellRuleKind::Acceleration => (
+                            "a vector",
+                            "expected a vector, e.g. `500 * grad(c2)` or `vec(1, 0)`",
+                        ),
+                        CellRuleKind::Type => (
+                            "a cell type",
+                            "expected a cell type, e.g. `if c1 < 0.01 { differentiated } else { cell.type }`",
+                        ),
+                        _ => match v {
+                            Val::V(..) => (
+                                "a number",
+                                "take a component (`.x`, `.y`) or the length `norm(...)` of the vector",
+                            ),
+                            _ => (
+                                "a number",
+                                "a cell type is a label; to turn it into a number compare it, e.g. `(cell.type == founder) * 2`",
+                            ),
+                        },
                     };
                     self.report(
                         err(
                             "pm::type-mismatch",
                             format!(
-                                "the rule `{}` must be {}, but this is {}",
+                                "the rule `{}` must be {expected}, but this is {}",
                                 kind.name(),
-                                expected.split(',').next().unwrap(),
                                 v.kind()
                             ),
                         )
                         .at(span, v.kind())
-                        .help(format!("expected {expected}")),
+                        .help(help),
                     );
                     continue;
                 }
@@ -2193,6 +2421,9 @@ impl<'a> Checker<'a> {
                     }
                     ast::Action::Set { param, value, .. } => {
                         let Some(i) = self.params.iter().position(|p| p.name == param.name) else {
+                            if self.shadowed.contains(&param.name) {
+                                continue;
+                            }
                             let refs: Vec<&str> =
                                 self.params.iter().map(|p| p.name.as_str()).collect();
                             let d = err(
@@ -2314,6 +2545,10 @@ impl<'a> Checker<'a> {
     }
 
     fn condition(&mut self, e: &Expr, scope: Scope) -> Handle {
+        let example = match scope {
+            Scope::Global => "write a comparison, e.g. `cell_count > 50` or `t > 2`",
+            _ => "write a comparison, e.g. `c1 < 0.01`",
+        };
         match self.lower(e, scope) {
             Val::B(h) => h,
             Val::Err => self.arena.boolean(false),
@@ -2324,7 +2559,7 @@ impl<'a> Checker<'a> {
                         format!("expected a condition, but this is {}", v.kind()),
                     )
                     .at(e.span, v.kind())
-                    .help("write a comparison, e.g. `c1 < 0.01`"),
+                    .help(example),
                 );
                 self.arena.boolean(false)
             }
@@ -2510,11 +2745,23 @@ impl<'a> Checker<'a> {
                 );
                 Val::Err
             }
+            None if self.shadowed.iter().any(|s| s == n) => Val::Err,
+            None if self.cell_attr_names.iter().any(|a| a == n)
+                || BUILTIN_CELL_ATTRS.contains(&n) =>
+            {
+                let who = if scope == Scope::Pair { "a" } else { "cell" };
+                self.report(
+                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                        .at(id.span, "needs its cell")
+                        .help(format!("write `{who}.{n}`")),
+                );
+                Val::Err
+            }
             None => {
                 let mut cands: Vec<&str> = self.names.keys().map(String::as_str).collect();
                 cands.extend(["pi", "t", "x", "y", "inside", "true", "false", "cell_count"]);
                 cands.sort_unstable();
-                let help = match crate::lang::diagnostics::did_you_mean(n, cands.iter().copied()) {
+                let help = match did_you_mean(n, cands.iter().copied()) {
                     Some(c) => {
                         let what = match self.names.get(c).map(|x| x.0) {
                             Some(NameKind::Species(_)) => "species ",
@@ -2707,7 +2954,10 @@ impl<'a> Checker<'a> {
                                 format!("`!` needs a condition, but this is {}", v.kind()),
                             )
                             .at(a.span, v.kind())
-                            .help("for a number, compare it: `x == 0`"),
+                            .help(format!(
+                                "for a number, compare it: `{} == 0`",
+                                self.text(a.span)
+                            )),
                         );
                         Val::Err
                     }
@@ -2723,7 +2973,7 @@ impl<'a> Checker<'a> {
             ExprKind::Binary(op, a, b) => {
                 let va = self.lower(a, scope);
                 let vb = self.lower(b, scope);
-                self.binary(*op, va, vb, a, b, e.span)
+                self.binary(*op, va, vb, a, b)
             }
             ExprKind::If(c, a, b) => {
                 let vc = self.lower(c, scope);
@@ -2783,23 +3033,35 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn binary(&mut self, op: ast::BinOp, va: Val, vb: Val, a: &Expr, b: &Expr, span: Span) -> Val {
+    fn binary(&mut self, op: ast::BinOp, va: Val, vb: Val, a: &Expr, b: &Expr) -> Val {
         use ast::BinOp as A;
         if matches!(va, Val::Err) || matches!(vb, Val::Err) {
             return Val::Err;
         }
         let sym = op.symbol();
-        let mismatch = |cx: &mut Self, help: &str| {
+        // Points at the operand that does not fit (`left` or the right one), names the kind
+        // of both, and says what would.
+        let mismatch = |cx: &mut Self, left: bool, help: &str| {
+            let (bad, bad_v, other, other_v) = if left {
+                (a.span, va, b.span, vb)
+            } else {
+                (b.span, vb, a.span, va)
+            };
             cx.report(
                 err(
                     "pm::type-mismatch",
                     format!("`{sym}` cannot combine {} and {}", va.kind(), vb.kind()),
                 )
-                .at(span, "here")
+                .at(bad, bad_v.kind())
+                .also(other, other_v.kind())
                 .help(help.to_string()),
             );
             Val::Err
         };
+        let is_b = |v: Val| matches!(v, Val::B(_));
+        let is_t = |v: Val| matches!(v, Val::T(_));
+        let is_v = |v: Val| matches!(v, Val::V(..));
+        let is_f = |v: Val| matches!(v, Val::F(_));
         // Booleans count as 0 and 1 in arithmetic, so `(cell.type == founder) * k` works.
         let num = |cx: &mut Self, v: Val| -> Option<Handle> {
             match v {
@@ -2816,7 +3078,10 @@ impl<'a> Checker<'a> {
                 }
                 _ => mismatch(
                     self,
-                    "`&&` and `||` join conditions; for a number, compare it, e.g. `x > 0`",
+                    !is_b(va),
+                    &format!(
+                        "`{sym}` joins conditions; for a number, compare it, e.g. `c1 > 0.5 {sym} ...`"
+                    ),
                 ),
             },
             A::Eq | A::Ne => {
@@ -2825,10 +3090,12 @@ impl<'a> Checker<'a> {
                     (Val::T(x), Val::T(y)) => Val::B(self.arena.binary(o, x, y)),
                     (Val::T(_), _) | (_, Val::T(_)) => mismatch(
                         self,
+                        !is_t(va),
                         "a cell type compares only with another cell type, e.g. `cell.type == founder`",
                     ),
                     (Val::V(..), _) | (_, Val::V(..)) => mismatch(
                         self,
+                        is_v(va),
                         "compare vector components or norms, e.g. `norm(v) == 0`",
                     ),
                     _ => {
@@ -2847,7 +3114,16 @@ impl<'a> Checker<'a> {
                     };
                     Val::B(self.arena.binary(o, x, y))
                 }
-                _ => mismatch(self, "ordering comparisons need two numbers"),
+                _ => {
+                    let help = if is_v(va) || is_v(vb) {
+                        "ordering comparisons need two numbers: compare a component or the length, e.g. `norm(v) < 1`"
+                    } else if is_t(va) || is_t(vb) {
+                        "cell types have no order: compare them with `==` or `!=`"
+                    } else {
+                        "ordering comparisons need two numbers; join conditions with `&&` or `||`"
+                    };
+                    mismatch(self, !is_f(va), help)
+                }
             },
             A::Add | A::Sub => {
                 let o = if op == A::Add { BinOp::Add } else { BinOp::Sub };
@@ -2855,13 +3131,16 @@ impl<'a> Checker<'a> {
                     (Val::V(x1, y1), Val::V(x2, y2)) => {
                         Val::V(self.arena.binary(o, x1, x2), self.arena.binary(o, y1, y2))
                     }
+                    (Val::T(_), _) | (_, Val::T(_)) => mismatch(
+                        self,
+                        is_t(va),
+                        "a cell type is a label, not a number; compare it, e.g. `(cell.type == founder) * k`",
+                    ),
                     (Val::V(..), _) | (_, Val::V(..)) => mismatch(
                         self,
-                        "add vectors to vectors; to shift both components write `v + vec(s, s)`",
+                        is_v(va),
+                        "a vector adds only to a vector: take a component (`.x`, `.y`) or the length `norm(...)` of the vector",
                     ),
-                    (Val::T(_), _) | (_, Val::T(_)) => {
-                        mismatch(self, "a cell type is a label, not a number")
-                    }
                     _ => {
                         let (x, y) = (num(self, va).unwrap(), num(self, vb).unwrap());
                         Val::F(self.arena.binary(o, x, y))
@@ -2869,11 +3148,13 @@ impl<'a> Checker<'a> {
                 }
             }
             A::Mul => match (va, vb) {
+                (Val::T(_), _) | (_, Val::T(_)) => mismatch(
+                    self,
+                    is_t(va),
+                    "a cell type is a label, not a number; compare it, e.g. `(cell.type == founder) * k`",
+                ),
                 (Val::V(..), Val::V(..)) => {
-                    mismatch(self, "for the scalar product write `dot(u, v)`")
-                }
-                (Val::T(_), _) | (_, Val::T(_)) => {
-                    mismatch(self, "a cell type is a label, not a number")
+                    mismatch(self, false, "for the scalar product write `dot(u, v)`")
                 }
                 (Val::V(x, y), s) | (s, Val::V(x, y)) => {
                     let s = num(self, s).unwrap();
@@ -2888,15 +3169,39 @@ impl<'a> Checker<'a> {
                 }
             },
             A::Div => {
+                if is_t(va) {
+                    return mismatch(
+                        self,
+                        true,
+                        "a cell type is a label, not a number; compare it, e.g. `(cell.type == founder) * k`",
+                    );
+                }
                 let d = match vb {
                     Val::F(_) | Val::B(_) => num(self, vb).unwrap(),
-                    _ => return mismatch(self, "divide by a number"),
+                    _ => {
+                        return mismatch(
+                            self,
+                            false,
+                            "divide by a number; for a vector take a component or `norm(...)`",
+                        );
+                    }
                 };
                 if self.arena.as_const(d) == Some(0.0) {
+                    let help = if matches!(b.kind, ExprKind::Number(_)) {
+                        "divide by a number other than 0, or remove the division".to_string()
+                    } else if let ExprKind::Name(id) = &b.kind {
+                        format!(
+                            "the param `{}` is 0: divide by a param that is not",
+                            id.name
+                        )
+                    } else {
+                        let text = self.text(b.span);
+                        format!("`{text}` is 0 with the values of the params it uses; check them")
+                    };
                     self.report(
                         err("pm::division-by-zero", "division by zero")
                             .at(b.span, "this is zero")
-                            .help("the divisor is a constant 0; check the params it uses"),
+                            .help(help),
                     );
                     return Val::Err;
                 }
@@ -2905,7 +3210,6 @@ impl<'a> Checker<'a> {
                         self.arena.binary(BinOp::Div, x, d),
                         self.arena.binary(BinOp::Div, y, d),
                     ),
-                    Val::T(_) => mismatch(self, "a cell type is a label, not a number"),
                     _ => {
                         let x = num(self, va).unwrap();
                         Val::F(self.arena.binary(BinOp::Div, x, d))
@@ -2914,12 +3218,13 @@ impl<'a> Checker<'a> {
             }
             A::Pow => {
                 let (Some(x), Some(y)) = (num(self, va), num(self, vb)) else {
+                    let left = num(self, va).is_none();
                     return mismatch(
                         self,
+                        left,
                         "`^` raises a number to a number; for a vector's length write `norm(v)`",
                     );
                 };
-                let _ = a;
                 Val::F(self.power(x, y))
             }
         }
@@ -3039,6 +3344,9 @@ impl<'a> Checker<'a> {
                 return Val::Err;
             };
             let Some(i) = self.species_names.iter().position(|s| *s == id.name) else {
+                if self.shadowed.contains(&id.name) {
+                    return Val::Err;
+                }
                 let refs: Vec<&str> = self.species_names.iter().map(String::as_str).collect();
                 let d = err(
                     "pm::unknown-name",
@@ -3148,14 +3456,14 @@ impl<'a> Checker<'a> {
 
 fn signature(f: &str) -> String {
     match f {
-        "pow" => "`pow(base, exponent)`".into(),
-        "min" | "max" => format!("`{f}(a, b, ...)` of numbers"),
-        "hill" => "`hill(x, K, n)` = x^n / (K^n + x^n)".into(),
-        "norm" => "`norm(v)` of a vector".into(),
-        "dot" => "`dot(u, v)` of two vectors".into(),
-        "vec" => "`vec(x, y)` of two numbers".into(),
-        "grad" => "`grad(species)` in a cell rule".into(),
-        _ => format!("`{f}(x)` of one number"),
+        "pow" => "`pow(base, exponent)` takes two numbers".into(),
+        "min" | "max" => format!("`{f}(a, b, ...)` takes two or more numbers"),
+        "hill" => "`hill(x, K, n)` = x^n / (K^n + x^n) takes three numbers".into(),
+        "norm" => "`norm(v)` takes one vector".into(),
+        "dot" => "`dot(u, v)` takes two vectors".into(),
+        "vec" => "`vec(x, y)` takes two numbers".into(),
+        "grad" => "`grad(species)` takes a species name, in a cell rule".into(),
+        _ => format!("`{f}(x)` takes one number"),
     }
 }
 

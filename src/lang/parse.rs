@@ -15,12 +15,40 @@ const MAX_NESTING: usize = 64;
 /// Bound on the parser's work, so that no input can make it run for long.
 const CALL_LIMIT: usize = 20_000_000;
 
+/// The words that open a top-level item.
+const BLOCK_KEYWORDS: &[&str] = &[
+    "model",
+    "param",
+    "time",
+    "domain",
+    "tissue",
+    "cell",
+    "cells",
+    "kinetic",
+    "species",
+    "rules",
+    "contact",
+    "mechanics",
+    "numerics",
+    "event",
+    "output",
+];
+
 pub fn parse(source: &str) -> Result<Model, Diagnostic> {
     check_nesting(source)?;
     pest::set_call_limit(std::num::NonZeroUsize::new(CALL_LIMIT));
+    // Also track the literal tokens tried at the furthest position (`else`, `}`, ...), so
+    // that a syntax error can name them.
     pest::set_error_detail(true);
-    let mut pairs = PmParser::parse(Rule::file, source).map_err(|e| syntax_error(e, source, 0))?;
+    let mut pairs = PmParser::parse(Rule::file, source).map_err(|e| {
+        let d = syntax_error(&e, source, 0);
+        let at = d.primary.as_ref().map_or(0, |l| l.span.start);
+        unclosed_block(source, at).unwrap_or(d)
+    })?;
     let file = pairs.next().expect("pest returns the file rule");
+    if let Some(d) = keyword_in_expression(file.clone(), source) {
+        return Err(d);
+    }
     let mut model = Model {
         name: None,
         items: Vec::new(),
@@ -29,10 +57,215 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
         match pair.as_rule() {
             Rule::model_decl => model.name = Some(ident(first(pair))),
             Rule::EOI => {}
+            Rule::stray => {
+                if let Some(d) = misparsed_block(&pair, source) {
+                    return Err(d);
+                }
+                model.items.push(item(pair))
+            }
             _ => model.items.push(item(pair)),
         }
     }
     Ok(model)
+}
+
+/// The grammar's `stray` item catches unknown blocks (`specie c1 { ... }`) so that the checker
+/// can name them with a did-you-mean. It also catches a known block whose keyword is followed
+/// by a name (`species c1 { ... }`, `param K = ...`, `event e at ...`, `cell types`) when that
+/// block has a syntax error inside: the block's own rule failed, so `stray` took its text.
+/// Parse the block again with its own rule, and report where that fails.
+fn misparsed_block(pair: &Pair<Rule>, source: &str) -> Option<Diagnostic> {
+    let start = pair.as_span().start();
+    let word = pair.clone().into_inner().next()?;
+    let rule = match word.as_str() {
+        "model" => Rule::model_decl,
+        "param" => Rule::param_decl,
+        "time" => Rule::time_block,
+        "domain" => Rule::domain_block,
+        "tissue" => Rule::tissue_block,
+        "cell" => Rule::types_block,
+        "cells" => Rule::cells_block,
+        "kinetic" => Rule::kinetic_decl,
+        "species" => Rule::species_decl,
+        "rules" => Rule::rules_block,
+        "contact" => Rule::contact_block,
+        "mechanics" => Rule::mechanics_block,
+        "numerics" => Rule::numerics_block,
+        "event" => Rule::event_block,
+        "output" => Rule::output_block,
+        _ => return None,
+    };
+    match PmParser::parse(rule, &source[start..]) {
+        Err(e) => Some(syntax_error(&e, source, start)),
+        Ok(_) if rule == Rule::model_decl => Some(
+            Diagnostic::error("pm::syntax", "the `model` line must come first in the file")
+                .at(span_of(&word), "not at the start")
+                .help("name the model once, on the first line: `model my_model`"),
+        ),
+        Ok(_) => None,
+    }
+}
+
+/// A block whose `{` is never closed swallows the rest of the file, and the parser fails
+/// far from the slip: say which block is open and where the next block starts inside it.
+/// `error_at` is where the parser failed; a failure before the `{` is another problem.
+fn unclosed_block(source: &str, error_at: usize) -> Option<Diagnostic> {
+    let open = open_brackets(source, source.len());
+    let &(at, _) = open.iter().find(|(_, c)| *c == '{')?;
+    if error_at < at {
+        return None;
+    }
+    let line_start = source[..at].rfind('\n').map_or(0, |i| i + 1);
+    let opener = source[line_start..at]
+        .split_whitespace()
+        .next()
+        .unwrap_or("");
+    let head = source[line_start..at].trim();
+    let what = if BLOCK_KEYWORDS.contains(&opener) {
+        let name = if head.len() <= 30 {
+            head
+        } else {
+            block_name(opener)
+        };
+        format!("the `{name}` block on line {}", line_of(source, at))
+    } else {
+        format!("the block on line {}", line_of(source, at))
+    };
+    // The first line directly inside it that starts a top-level block.
+    let mut next = None;
+    let mut depth = 1usize;
+    scan(source, at + 1, source.len(), |i, c| match c {
+        _ if next.is_some() => {}
+        b'(' | b'{' | b'[' => depth += 1,
+        b')' | b'}' | b']' => depth = depth.saturating_sub(1),
+        _ if depth == 1 => {
+            let p = i + 1;
+            let line = &source[p..];
+            let indent = line.len() - line.trim_start_matches([' ', '\t']).len();
+            let word_end = line[indent..]
+                .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .map_or(line.len(), |i| indent + i);
+            let word = &line[indent..word_end];
+            let after = line[word_end..].chars().next();
+            if BLOCK_KEYWORDS.contains(&word)
+                && after.is_some_and(|c| c == ' ' || c == '\t' || c == '{')
+            {
+                next = Some((p + indent, word));
+            }
+        }
+        _ => {}
+    });
+    let d = Diagnostic::error("pm::syntax", format!("{what} is never closed"));
+    Some(match next {
+        Some((k, word)) => d
+            .at(
+                Span::new(k, k + word.len()),
+                format!("`{}` starts a new block here", block_name(word)),
+            )
+            .also(Span::new(at, at + 1), "this `{` has no `}`")
+            .help(format!(
+                "add the missing `}}` before `{}` on line {}",
+                block_name(word),
+                line_of(source, k)
+            )),
+        None => d
+            .at(
+                Span::new(source.trim_end().len(), source.trim_end().len()),
+                "the file ends here",
+            )
+            .also(Span::new(at, at + 1), "this `{` has no `}`")
+            .help("add the missing `}` at the end of the block"),
+    })
+}
+
+/// How a block is called, from its first word.
+fn block_name(word: &str) -> &str {
+    if word == "cell" { "cell types" } else { word }
+}
+
+/// `reaction = -k1 c1 + 1`: the parser reads `c1` as the start of a new setting and fails at
+/// `+`, expecting `=`. When the name before `pos` follows a value on the same line, the slip is
+/// a missing operator before that name: returns where the name starts.
+fn missing_operator(source: &str, pos: usize) -> Option<usize> {
+    let before = source[..pos].trim_end();
+    let start = before
+        .char_indices()
+        .rev()
+        .take_while(|&(_, c)| c.is_alphanumeric() || c == '_')
+        .last()
+        .map(|(i, _)| i)?;
+    let line_start = before[..start].rfind(['\n', ';', '{']).map_or(0, |i| i + 1);
+    let prefix = &before[line_start..start];
+    let eq = prefix.find('=')?;
+    (!prefix[eq + 1..].trim().is_empty()).then_some(start)
+}
+
+/// Block keywords are also names, so an unfinished expression (`kinetic k1 =` and nothing
+/// after) takes the next block's keyword as its value: `kinetic k1 = species`, and `c1 { ... }`
+/// then reads as an unknown block. A block keyword used as a value at the start of a line is
+/// that slip; report it where the expression stops.
+fn keyword_in_expression(pair: Pair<Rule>, source: &str) -> Option<Diagnostic> {
+    let mut stack = vec![(pair, Rule::file)];
+    while let Some((p, parent)) = stack.pop() {
+        if p.as_rule() == Rule::ident && parent == Rule::postfix_expr {
+            let start = p.as_span().start();
+            if let Some(d) = unfinished_before(source, start) {
+                return Some(d);
+            }
+            continue;
+        }
+        let rule = p.as_rule();
+        let children: Vec<_> = p.into_inner().collect();
+        // Depth first, in source order.
+        for c in children.into_iter().rev() {
+            stack.push((c, rule));
+        }
+    }
+    None
+}
+
+/// When a block keyword starts the line at `kw` and the text before it ends in an operator, an
+/// `=`, a `(` or a `,`: the expression there is unfinished and swallowed the keyword.
+fn unfinished_before(source: &str, kw: usize) -> Option<Diagnostic> {
+    let rest = &source[kw..];
+    let n = rest
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    let word = &rest[..n];
+    let line_start = source[..kw].trim_end_matches([' ', '\t']);
+    if !BLOCK_KEYWORDS.contains(&word) || !(line_start.is_empty() || line_start.ends_with('\n')) {
+        return None;
+    }
+    let before = source[..kw].trim_end();
+    let last = before.chars().last()?;
+    if !"+-*/^<>=&|!(,~".contains(last) {
+        return None;
+    }
+    let at = before.len() - last.len_utf8();
+    let label = match last {
+        '=' | '~' => format!("no value after `{last}`"),
+        '(' | ',' => "the call is not finished".to_string(),
+        _ => format!("`{last}` needs a value after it"),
+    };
+    Some(
+        Diagnostic::error(
+            "pm::syntax",
+            format!(
+                "the expression on line {} is unfinished",
+                line_of(source, at)
+            ),
+        )
+        .at(Span::new(at, at + last.len_utf8()), label)
+        .also(
+            Span::new(kw, kw + n),
+            format!("`{}` starts the next block", block_name(word)),
+        )
+        .help(format!(
+            "complete the expression before `{}` on line {}",
+            block_name(word),
+            line_of(source, kw)
+        )),
+    )
 }
 
 fn check_nesting(source: &str) -> Result<(), Diagnostic> {
@@ -57,81 +290,453 @@ fn check_nesting(source: &str) -> Result<(), Diagnostic> {
     Ok(())
 }
 
-fn syntax_error(err: pest::error::Error<Rule>, source: &str, offset: usize) -> Diagnostic {
-    use pest::error::{ErrorVariant, InputLocation};
-    if std::env::var_os("PM_DEBUG_PARSE").is_some() {
-        if let Some(a) = err.parse_attempts() {
-            eprintln!("max={} expected={:?} unexpected={:?} stacks={:?}", a.max_position, a.expected_tokens(), a.unexpected_tokens(), a.call_stacks());
+/// What the parser expected, in words, at the furthest place it got to.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+enum Word {
+    /// A literal token, shown in backticks: `else`, `}`.
+    Token(String),
+    /// A kind of thing: "an expression", "a name".
+    Kind(&'static str),
+}
+
+impl Word {
+    fn text(&self) -> String {
+        match self {
+            Word::Token(t) => format!("`{t}`"),
+            Word::Kind(k) => k.to_string(),
         }
-        eprintln!("{:?} {:?}", err.location, err.variant);
     }
-    let (start, end) = match err.location {
-        InputLocation::Pos(p) => (p, p),
-        InputLocation::Span((s, e)) => (s, e),
-    };
-    // Point at the whole token the parser stopped at, or at the end of the file.
-    let token_end = source[start..]
-        .char_indices()
-        .find(|&(i, c)| i > 0 && (c.is_whitespace() || !(c.is_alphanumeric() || c == '_')))
-        .map(|(i, _)| start + i)
-        .unwrap_or(source.len());
-    let end = end
-        .max(token_end)
-        .max(start + source[start..].chars().next().map_or(0, char::len_utf8));
-    let found = if start >= source.len() {
-        "the end of the file".to_string()
-    } else {
-        let tok: String = source[start..end.min(source.len())]
-            .chars()
-            .take(20)
-            .collect();
-        format!("`{}`", tok.trim())
-    };
-    let message = match &err.variant {
+}
+
+const A_BLOCK: &str = "a block (`param`, `time`, `domain`, `species`, ...)";
+const AN_EXPRESSION: &str = "an expression";
+const AN_OPERATOR: &str = "an operator";
+const A_NAME: &str = "a name";
+const A_SETTING: &str = "a setting (`name = value`)";
+const A_SPECIES_SETTING: &str =
+    "a species setting (`diffusivity`, `boundary`, `reaction`, `initial`, ...)";
+const EQ_OR_TILDE: &str = "`=` or `~`";
+
+/// A literal token the parser tried, as a word; `None` for layout (spaces, comments) and for
+/// pieces of tokens (digits, letters, the `e` of an exponent) that the rule words cover.
+/// (pest does not export its token type; its text is enough: a character range shows as
+/// `a..z`, a case-insensitive token in capitals, a built-in rule as `BUILTIN_RULE`.)
+fn token_word(token: &str) -> Option<Word> {
+    let range = token.len() == 4 && token.get(1..3) == Some("..");
+    if range || token == "BUILTIN_RULE" || token == "E" {
+        return None;
+    }
+    Some(match token {
+        " " | "\t" | "\r" | "\n" | "//" | "/*" | "*/" | "_" | ";" => return None,
+        "||" | "&&" | "==" | "!=" | "<=" | ">=" | "<" | ">" | "+" | "*" | "/" | "^" => {
+            Word::Kind(AN_OPERATOR)
+        }
+        "\"" => Word::Kind("a quoted file name"),
+        t => Word::Token(t.to_string()),
+    })
+}
+
+fn syntax_error(err: &pest::error::Error<Rule>, source: &str, offset: usize) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let loc = match err.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    } + offset;
+    let mut pos = loc.min(source.len());
+    let mut words: Vec<Word> = match &err.variant {
         ErrorVariant::ParsingError { positives, .. } => {
-            let mut words: Vec<&str> = positives.iter().filter_map(|r| describe(*r)).collect();
-            words.sort_unstable();
-            words.dedup();
-            if words.is_empty() {
-                format!("unexpected {found}")
-            } else {
-                format!("expected {}, found {found}", join_or(&words))
+            positives.iter().filter_map(|r| describe(*r)).collect()
+        }
+        ErrorVariant::CustomError { .. } => Vec::new(),
+    };
+    // The literal tokens tried at the furthest position: these name what the rules cannot
+    // (`else` after an `if` block, a closing `}`).
+    if let Some(attempts) = err.parse_attempts() {
+        let max = attempts.max_position + offset;
+        let tokens: Vec<Word> = attempts
+            .expected_tokens()
+            .iter()
+            .filter_map(|t| token_word(&t.to_string()))
+            .collect();
+        if !tokens.is_empty() && max <= source.len() {
+            if max > loc {
+                pos = max;
+                words = tokens;
+            } else if max == loc {
+                words.extend(tokens);
             }
         }
+    }
+    let mut words = tidy_words(words);
+    if words == [Word::Token("=".into())] {
+        if let Some(p) = missing_operator(source, pos) {
+            pos = p;
+            words = vec![Word::Kind(AN_OPERATOR)];
+        }
+    }
+
+    // The parser fails on the line of a block keyword that an unfinished expression took as
+    // a name (`param K = 0.5 +` and then `time { ... }`).
+    let line_begin = source[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let indent =
+        source[line_begin..].len() - source[line_begin..].trim_start_matches([' ', '\t']).len();
+    if line_begin + indent < pos {
+        if let Some(d) = unfinished_before(source, line_begin + indent) {
+            return d;
+        }
+    }
+
+    let (end, found) = found_token(source, pos);
+    let found_text = &source[pos..end];
+    let odd_char = found_text.chars().count() == 1
+        && found_text
+            .chars()
+            .all(|c| !c.is_alphanumeric() && !"(){}[]=<>!&|+-*/^~.:,;\"_".contains(c));
+    let at_end = pos >= source.len();
+    let open = open_brackets(source, pos);
+    let unmatched = match found_text {
+        ")" => !open.iter().any(|&(_, c)| c == '('),
+        "]" => !open.iter().any(|&(_, c)| c == '['),
+        "}" => open.is_empty(),
+        _ => false,
+    };
+    let message = match &err.variant {
         ErrorVariant::CustomError { message } => message.clone(),
+        ErrorVariant::ParsingError { .. } if unmatched && found_text != "}" => {
+            format!("unexpected {found}: nothing is open for it to close")
+        }
+        ErrorVariant::ParsingError { .. } if odd_char => format!("unexpected character {found}"),
+        ErrorVariant::ParsingError { .. } if words.is_empty() => {
+            if at_end {
+                "the file ends too early".to_string()
+            } else {
+                format!("unexpected {found}")
+            }
+        }
+        ErrorVariant::ParsingError { .. } => {
+            let texts: Vec<String> = words.iter().map(Word::text).collect();
+            format!("expected {}, found {found}", join_or(&texts))
+        }
     };
-    let label = if start >= source.len() {
-        "the file ends here"
+    let label = if at_end { "the file ends here" } else { "here" };
+    let mut d = Diagnostic::error("pm::syntax", message).at(Span::new(pos, end), label);
+    let (help, also) = syntax_hint(source, pos, found_text, &words);
+    if let Some((span, text)) = also {
+        d = d.also(span, text);
+    }
+    d.help_opt(help)
+}
+
+/// Sorts and dedups the expected words, and drops those that another word already covers.
+fn tidy_words(mut words: Vec<Word>) -> Vec<Word> {
+    let is_token =
+        |w: &Word, set: &[&str]| matches!(w, Word::Token(t) if set.contains(&t.as_str()));
+    // Many block keywords at one place: the parser was looking for the next block.
+    let keywords = words.iter().filter(|w| is_token(w, BLOCK_KEYWORDS)).count();
+    if keywords >= 3 {
+        words.retain(|w| !is_token(w, BLOCK_KEYWORDS));
+        words.push(Word::Kind(A_BLOCK));
+    }
+    let kinds: Vec<&'static str> = words
+        .iter()
+        .filter_map(|w| match w {
+            Word::Kind(k) => Some(*k),
+            _ => None,
+        })
+        .collect();
+    let has = |k: &str| kinds.contains(&k);
+    if has(AN_EXPRESSION) {
+        // The tokens that start an expression.
+        words.retain(|w| !is_token(w, &["(", "-", "!", "if", "."]));
+    }
+    if has(AN_OPERATOR) {
+        words.retain(|w| !is_token(w, &["-"]));
+    }
+    if has(A_BLOCK) {
+        // `stray` (an unknown block) starts with a name: not worth saying.
+        words.retain(|w| *w != Word::Kind(A_NAME));
+    }
+    if has(A_SPECIES_SETTING) {
+        words.retain(|w| {
+            !is_token(w, &["diffusivity", "boundary"])
+                && *w != Word::Kind(A_NAME)
+                && *w != Word::Kind(A_SETTING)
+        });
+    }
+    if has(A_SETTING) {
+        words.retain(|w| *w != Word::Kind(A_NAME));
+    }
+    if has(EQ_OR_TILDE) {
+        words.retain(|w| !is_token(w, &["=", "~"]));
+    }
+    // `.` (a member) and `(` (a call) can follow almost any name: only worth saying alone.
+    if words.len() > 1 {
+        words.retain(|w| !is_token(w, &[".", "("]));
+    }
+    words.sort();
+    words.dedup();
+    words
+}
+
+/// The end of the token at `pos` and how to show it: a word, a run of punctuation, a quoted
+/// string up to the end of its line, one character, or the end of the file.
+fn found_token(source: &str, pos: usize) -> (usize, String) {
+    let rest = &source[pos..];
+    let Some(c) = rest.chars().next() else {
+        return (pos, "the end of the file".into());
+    };
+    let word_char = |c: char| c.is_alphanumeric() || c == '_';
+    let punct = |c: char| "=<>!&|+-*/^~.:".contains(c);
+    let number =
+        c.is_ascii_digit() || (c == '.' && rest[1..].starts_with(|c: char| c.is_ascii_digit()));
+    let len = if number {
+        // digits, a point, an exponent: `0.5`, `1e-3`
+        let b = rest.as_bytes();
+        let mut i = 0;
+        while i < b.len() {
+            let exp_sign = (b[i] == b'-' || b[i] == b'+') && i > 0 && (b[i - 1] | 0x20) == b'e';
+            if b[i].is_ascii_alphanumeric() || b[i] == b'.' || exp_sign {
+                i += 1;
+            } else {
+                break;
+            }
+        }
+        i
+    } else if word_char(c) {
+        rest.find(|c: char| !word_char(c)).unwrap_or(rest.len())
+    } else if c == '"' {
+        rest.find('\n').unwrap_or(rest.len()).min(40)
+    } else if punct(c) {
+        rest.find(|c: char| !punct(c)).unwrap_or(rest.len())
     } else {
-        "here"
+        c.len_utf8()
     };
-    let span = Span::new(start.min(source.len()), end.min(source.len()));
-    let mut d = Diagnostic::error("pm::syntax", message).at(span, label);
-    if let Some(h) = syntax_hint(source, start) {
-        d = d.help(h);
+    let mut len = len.max(c.len_utf8());
+    while !rest.is_char_boundary(len) {
+        len -= 1;
     }
-    d
+    let text = rest[..len].trim_end();
+    (pos + len, format!("`{text}`"))
 }
 
-fn syntax_hint(source: &str, pos: usize) -> Option<String> {
-    let before = source[..pos.min(source.len())].trim_end();
-    let opens = source.matches('{').count();
-    let closes = source.matches('}').count();
-    if opens > closes && pos >= source.trim_end().len() {
-        return Some("a `{` is never closed: add the missing `}`".into());
+/// Calls `f(i, byte)` for each bracket and each newline of `source[from..to]` that is not in a
+/// comment or a string (a string ends on its line; an unterminated one is just a quote).
+fn scan(source: &str, from: usize, to: usize, mut f: impl FnMut(usize, u8)) {
+    let b = source.as_bytes();
+    let to = to.min(b.len());
+    let mut i = from;
+    while i < to {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'"' => {
+                let end = (i + 1..b.len()).find(|&j| b[j] == b'"' || b[j] == b'\n');
+                if let Some(j) = end.filter(|&j| b[j] == b'"') {
+                    i = j;
+                }
+            }
+            c @ (b'(' | b'{' | b'[' | b')' | b'}' | b']' | b'\n') => f(i, c),
+            _ => {}
+        }
+        i += 1;
     }
-    if before.ends_with('=') {
-        return Some("write a value after `=`, e.g. `dt = 1e-4`".into());
+}
+
+/// The brackets still open at `pos`, outermost first.
+fn open_brackets(source: &str, pos: usize) -> Vec<(usize, char)> {
+    let mut stack = Vec::new();
+    scan(source, 0, pos, |i, c| match c {
+        b'(' | b'{' | b'[' => stack.push((i, c as char)),
+        b')' | b'}' | b']' => {
+            stack.pop();
+        }
+        _ => {}
+    });
+    stack
+}
+
+fn line_of(source: &str, pos: usize) -> usize {
+    source[..pos.min(source.len())].matches('\n').count() + 1
+}
+
+fn closer(open: char) -> char {
+    match open {
+        '(' => ')',
+        '[' => ']',
+        _ => '}',
     }
-    if source[pos.min(source.len())..].starts_with("=>")
-        || source[pos.min(source.len())..].starts_with("= =")
+}
+
+/// A hint for the commonest slips, and a second place to point at.
+fn syntax_hint(
+    source: &str,
+    pos: usize,
+    found: &str,
+    words: &[Word],
+) -> (Option<String>, Option<(Span, String)>) {
+    let expects = |k: &str| words.iter().any(|w| matches!(w, Word::Kind(w) if *w == k));
+    let expects_token = |t: &str| words.iter().any(|w| *w == Word::Token(t.into()));
+    let before = source[..pos].trim_end();
+    let open = open_brackets(source, pos);
+    let is_word = found
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_alphanumeric() || c == '_');
+
+    if pos >= source.len() {
+        if let Some(&(at, c)) = open.first() {
+            return (
+                Some(format!(
+                    "the `{c}` on line {} is never closed: add the missing `{}`",
+                    line_of(source, at),
+                    closer(c)
+                )),
+                Some((Span::new(at, at + 1), "opened here".into())),
+            );
+        }
+        return (None, None);
+    }
+    if found == "}" && open.is_empty() {
+        return (Some("this `}` closes no block: remove it".into()), None);
+    }
+    if (found == ")" && !open.iter().any(|&(_, c)| c == '('))
+        || (found == "]" && !open.iter().any(|&(_, c)| c == '['))
     {
-        return Some("comparisons are written `==`".into());
+        let opener = if found == ")" { "(" } else { "[" };
+        return (
+            Some(format!(
+                "this `{found}` has no matching `{opener}`: remove it"
+            )),
+            None,
+        );
     }
-    None
+    // A new block while a block is still open: its `}` is missing.
+    let line_start = source[..pos].trim_end_matches([' ', '\t']);
+    if BLOCK_KEYWORDS.contains(&found) && (line_start.is_empty() || line_start.ends_with('\n')) {
+        if let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '{') {
+            return (
+                Some(format!(
+                    "`{found}` starts a new block, but the `{{` on line {} is not closed yet: add `}}` before `{found}`",
+                    line_of(source, at)
+                )),
+                Some((Span::new(at, at + 1), "this `{` is not closed".into())),
+            );
+        }
+    }
+    if found == "if" || found == "else" {
+        if expects(A_NAME) {
+            return (
+                Some(format!(
+                    "`{found}` is a keyword and cannot be used as a name"
+                )),
+                None,
+            );
+        }
+    }
+    if before.ends_with('=') && expects(AN_EXPRESSION) {
+        return (
+            Some("write a value after `=`, e.g. `dt = 1e-4`".into()),
+            None,
+        );
+    }
+    if (found == "=" || found == "=>") && expects(AN_OPERATOR) {
+        return (
+            Some("comparisons are written `==`; a single `=` gives a setting its value".into()),
+            None,
+        );
+    }
+    if expects_token("else") {
+        return (
+            Some("`if` needs both branches: `if c1 > 0.5 { 1 } else { 0 }`".into()),
+            None,
+        );
+    }
+    if found.starts_with('"') && !found[1..].contains('"') {
+        return (
+            Some("the closing `\"` is missing: a file name ends on the line it starts".into()),
+            None,
+        );
+    }
+    if is_word && expects_token(",") {
+        return (Some("separate the items with `,`".into()), None);
+    }
+    if is_word && expects(AN_OPERATOR) {
+        return (
+            Some(format!(
+                "two values need an operator between them, e.g. `k1 * {found}`"
+            )),
+            None,
+        );
+    }
+    if found.chars().count() == 1
+        && found
+            .chars()
+            .all(|c| !c.is_alphanumeric() && !"(){}[]=<>!&|+-*/^~.:,;\"_".contains(c))
+    {
+        return (
+            Some(format!("`{found}` is not part of the language: remove it")),
+            None,
+        );
+    }
+    if expects_token(")") {
+        if let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '(') {
+            return (
+                Some(format!(
+                    "the `(` on line {} is not closed: add the missing `)`",
+                    line_of(source, at)
+                )),
+                Some((Span::new(at, at + 1), "this `(` has no `)`".into())),
+            );
+        }
+    }
+    if expects_token("at") && expects_token("when") {
+        return (
+            Some("an event starts at a time or when a condition holds: `event name at 5 { ... }` or `event name when cell_count > 50 { ... }`".into()),
+            None,
+        );
+    }
+    if words == [Word::Token("=".into())] {
+        let key: String = before
+            .chars()
+            .rev()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        if !key.is_empty() && !found.is_empty() && found != "}" {
+            return (
+                Some(format!("a setting is written `{key} = {found}`")),
+                None,
+            );
+        }
+    }
+    if expects_token("cells") && before.ends_with("remove") {
+        return (
+            Some("write `remove cells` or `remove cells where <condition>`".into()),
+            None,
+        );
+    }
+    if let Some(op) = before.chars().last().filter(|c| "+-*/^<>&|!".contains(*c)) {
+        if expects(AN_EXPRESSION) {
+            return (Some(format!("`{op}` needs a value after it")), None);
+        }
+    }
+    (None, None)
 }
 
-fn join_or(words: &[&str]) -> String {
+fn join_or(words: &[String]) -> String {
     match words {
         [] => String::new(),
         [a] => a.to_string(),
@@ -139,10 +744,12 @@ fn join_or(words: &[&str]) -> String {
     }
 }
 
-fn describe(rule: Rule) -> Option<&'static str> {
+fn describe(rule: Rule) -> Option<Word> {
+    use Word::{Kind, Token};
+    let token = |t: &str| Token(t.to_string());
     Some(match rule {
-        Rule::EOI => "the end of the file",
-        Rule::model_decl => "`model`",
+        Rule::EOI => Kind("the end of the file"),
+        Rule::model_decl => token("model"),
         Rule::param_decl
         | Rule::time_block
         | Rule::domain_block
@@ -157,7 +764,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         | Rule::numerics_block
         | Rule::event_block
         | Rule::output_block
-        | Rule::stray => "a block (`param`, `time`, `domain`, `species`, ...)",
+        | Rule::stray => Kind(A_BLOCK),
         Rule::expr
         | Rule::expr_no_block
         | Rule::or_expr
@@ -171,27 +778,28 @@ fn describe(rule: Rule) -> Option<&'static str> {
         | Rule::paren
         | Rule::call
         | Rule::if_expr
-        | Rule::number => "an expression",
+        | Rule::number
+        | Rule::unary_op => Kind(AN_EXPRESSION),
         Rule::or_op | Rule::and_op | Rule::cmp_op | Rule::add_op | Rule::mul_op | Rule::pow_op => {
-            "an operator"
+            Kind(AN_OPERATOR)
         }
-        Rule::unary_op => "an expression",
-        Rule::member => "`.`",
-        Rule::ident => "a name",
-        Rule::string => "a quoted file name",
-        Rule::setting | Rule::range_setting | Rule::list_setting => "a setting (`name = value`)",
-        Rule::attr_def | Rule::sampled | Rule::assigned => "`=` or `~`",
-        Rule::region_body => "`{`",
-        Rule::diffusivity_item | Rule::boundary_item => "a species setting",
+        // `.field` can follow any value: not worth naming among the alternatives.
+        Rule::member => return None,
+        Rule::ident => Kind(A_NAME),
+        Rule::string => Kind("a quoted file name"),
+        Rule::setting | Rule::range_setting | Rule::list_setting => Kind(A_SETTING),
+        Rule::attr_def | Rule::sampled | Rule::assigned => Kind(EQ_OR_TILDE),
+        Rule::region_body | Rule::block => token("{"),
+        Rule::diffusivity_item | Rule::boundary_item => Kind(A_SPECIES_SETTING),
         Rule::tissue_load | Rule::tissue_none | Rule::tissue_gen => {
-            "a tissue (`load \"file.off\"`, `circle(...)`, `hexagonal(...)` or `none`)"
+            Kind("a tissue (`load \"file.off\"`, `circle(...)`, `hexagonal(...)` or `none`)")
         }
-        Rule::trigger_at | Rule::trigger_when => "`at` or `when`",
+        Rule::trigger_at => token("at"),
+        Rule::trigger_when => token("when"),
         Rule::remove_action | Rule::set_action => {
-            "an action (`remove cells where ...` or `set name = ...`)"
+            Kind("an action (`remove cells where ...` or `set name = ...`)")
         }
-        Rule::block => "`{`",
-        Rule::args | Rule::arg => "an argument",
+        Rule::args | Rule::arg => Kind("an argument"),
         _ => return None,
     })
 }

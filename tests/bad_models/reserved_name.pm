@@ -2,7 +2,8 @@
 model reserved_name
 
 param T = 1
-param t = 0.5
+param K = 0.5
+param t = 2
 
 time   { dt = 1e-3; end = T; frames = 10 }
 domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }

@@ -1,0 +1,129 @@
+//! The `polymorph` command line: kernels, timings, the interpreter fallback, and how an
+//! internal compiler error reaches the user.
+
+use std::process::Command;
+
+fn polymorph(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_polymorph"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .env("NO_COLOR", "1");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn timings_list_every_kernel_and_stay_under_50_ms() {
+    for model in [
+        "models/morphogen_growth.pm",
+        "models/turing_sheet.pm",
+        "models/chemotaxis.pm",
+    ] {
+        let (code, out, err) = polymorph(&["check", model, "--timings"], &[]);
+        assert_eq!(code, 0, "{model}: {out}{err}");
+        assert!(
+            out.contains("kernels    compiled with Cranelift: node ("),
+            "{out}"
+        );
+        let line = out
+            .lines()
+            .find(|l| l.contains("all kernels"))
+            .unwrap_or_else(|| panic!("{out}"));
+        let total: f64 = line
+            .rsplit("all kernels ")
+            .next()
+            .unwrap()
+            .trim_end_matches(" ms")
+            .parse()
+            .unwrap();
+        assert!(
+            total < 50.0,
+            "{model}: JIT compile of all kernels took {total} ms"
+        );
+        assert!(out.contains("timings    parse "), "{out}");
+    }
+}
+
+#[test]
+fn no_jit_uses_the_interpreter() {
+    let (code, out, _) = polymorph(
+        &[
+            "check",
+            "models/morphogen_growth.pm",
+            "--no-jit",
+            "--timings",
+        ],
+        &[],
+    );
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("kernels    interpreted (--no-jit): node (2 of 2 outputs"),
+        "{out}"
+    );
+    assert!(!out.contains("jit node"), "{out}");
+}
+
+#[test]
+fn constant_kernels_are_reported_as_folded() {
+    let (_, out, _) = polymorph(&["check", "models/morphogen_growth.pm"], &[]);
+    assert!(
+        out.contains("initial (constant: folded, never called)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_code_generator_bug_is_an_internal_compiler_error_not_a_panic() {
+    let (code, _, err) = polymorph(
+        &["check", "models/morphogen_growth.pm"],
+        &[("POLYMORPH_JIT_FAULT", "cell")],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("internal compiler error in the cell kernel"),
+        "{err}"
+    );
+    assert!(
+        err.contains("models/morphogen_growth.pm:36:18"),
+        "points at the model text: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // The interpreter path is unaffected.
+    let (code, _, _) = polymorph(
+        &["check", "models/morphogen_growth.pm", "--no-jit"],
+        &[("POLYMORPH_JIT_FAULT", "cell")],
+    );
+    assert_eq!(code, 0);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let (code, _, err) = polymorph(&["check"], &[]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = polymorph(&["check", "models/morphogen_growth.pm", "--set", "T"], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is not NAME=VALUE"), "{err}");
+    let (code, _, err) = polymorph(
+        &["check", "models/morphogen_growth.pm", "--set", "T=ten"],
+        &[],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`ten` is not a number"), "{err}");
+}
+
+#[test]
+fn a_missing_model_file_exits_1_with_a_clear_line() {
+    let (code, _, err) = polymorph(&["check", "models/nope.pm"], &[]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("cannot read model file `models/nope.pm`: no such file"),
+        "{err}"
+    );
+}
