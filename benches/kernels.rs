@@ -139,22 +139,22 @@ fn default_scene(c: &mut Criterion) {
     let inputs = kernel_specs(&ir);
     let node = polymorph::jit::kernel::Kernel::new(&ir.arena, &inputs[0]);
     let col = |input: Input| node.inputs.iter().position(|&i| i == input).unwrap();
-    let (k1, k2, k3) = (
-        col(Input::Kinetic(0)),
-        col(Input::Kinetic(1)),
-        col(Input::Kinetic(2)),
+    let k1 = col(Input::Kinetic(0));
+    let (c1, c2) = (col(Input::Species(0)), col(Input::Species(1)));
+    let ty = col(Input::Cell(
+        polymorph::ir::expr::CellRef::This,
+        CellAttr::Type,
+    ));
+    // k2 and k3 are uniform: the checker folded them into the kernel as numbers.
+    assert_eq!(
+        node.inputs.len(),
+        4,
+        "k2 and k3 are not inputs: {:?}",
+        node.inputs
     );
-    let (c1, c2, ty) = (
-        col(Input::Species(0)),
-        col(Input::Species(1)),
-        col(Input::Cell(
-            polymorph::ir::expr::CellRef::This,
-            CellAttr::Type,
-        )),
-    );
-    // R1 = -k1 c1 + (type == founder) k3, R2 = -k2 c2, with k2 and k3 uniform.
+    let (k2v, k3v) = (ir.kinetics[1].outside, ir.kinetics[2].outside);
+    // R1 = -k1 c1 + (type == founder) k3, R2 = -k2 c2.
     let native = move |f: &Fields, out: &mut [Vec<f64>]| {
-        let (k2v, k3v) = (f.columns[k2][0], f.columns[k3][0]);
         let (a, b) = out.split_at_mut(1);
         for (i, (r1, r2)) in a[0].iter_mut().zip(b[0].iter_mut()).enumerate() {
             let founder = if f.columns[ty][i] == 0.0 { 1.0 } else { 0.0 };

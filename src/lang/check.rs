@@ -216,6 +216,8 @@ struct Checker<'a> {
     params_ready: usize,
     species_names: Vec<String>,
     kinetic_names: Vec<String>,
+    /// The value of each kinetic coefficient that is the same inside and outside cells.
+    kinetic_uniform: Vec<Option<f64>>,
     cell_types: Vec<String>,
     cell_attr_names: Vec<String>,
 }
@@ -305,6 +307,7 @@ impl<'a> Checker<'a> {
             params_ready: 0,
             species_names: Vec::new(),
             kinetic_names: Vec::new(),
+            kinetic_uniform: Vec::new(),
             cell_types: Vec::new(),
             cell_attr_names: Vec::new(),
         }
@@ -484,6 +487,8 @@ impl<'a> Checker<'a> {
             },
         ];
         let mut attr_given: HashMap<String, Span> = HashMap::new();
+        // Distributions are evaluated once the params are known.
+        let mut attr_defs: Vec<(usize, &ast::AttrDef)> = Vec::new();
         if let Some(item) = find(&|k| matches!(k, ItemKind::Cells(_))) {
             if let ItemKind::Cells(defs) = &item.kind {
                 for def in defs {
@@ -530,7 +535,7 @@ impl<'a> Checker<'a> {
                             i
                         }
                     };
-                    cell_attrs[idx].init = CellValue::Sampled(self.attr_value(def, false));
+                    attr_defs.push((idx, def));
                 }
             }
         }
@@ -581,6 +586,9 @@ impl<'a> Checker<'a> {
             }
         }
         self.params_ready = self.params.len();
+        for (idx, def) in attr_defs {
+            cell_attrs[idx].init = CellValue::Sampled(self.attr_value(def, false));
+        }
 
         let time = self.time(
             find(&|k| matches!(k, ItemKind::Time(_))),
@@ -591,29 +599,34 @@ impl<'a> Checker<'a> {
         let mechanics = self.mechanics(find(&|k| matches!(k, ItemKind::Mechanics(_))));
         let numerics = self.numerics(find(&|k| matches!(k, ItemKind::Numerics(_))), time.as_ref());
 
+        // Kinetic coefficients first: a uniform one is a number wherever it is used.
         let mut kinetics = Vec::new();
-        let mut species = Vec::new();
+        let mut declared = std::collections::HashSet::new();
         for item in &m.items {
-            match &item.kind {
-                ItemKind::Kinetic { name, value } => {
-                    if self.kinetic_names.contains(&name.name) {
-                        let (inside, outside) = self.region_value(value, false, name);
-                        kinetics.push(Coefficient {
-                            name: name.name.clone(),
-                            inside,
-                            outside,
-                            span: item.span,
-                        });
+            if let ItemKind::Kinetic { name, value } = &item.kind {
+                if self.kinetic_names.contains(&name.name) && declared.insert(name.name.clone()) {
+                    let (inside, outside) = self.region_value(value, false, name);
+                    let k = Coefficient {
+                        name: name.name.clone(),
+                        inside,
+                        outside,
+                        span: item.span,
+                    };
+                    self.kinetic_uniform
+                        .push(k.is_uniform().then_some(k.outside));
+                    kinetics.push(k);
+                }
+            }
+        }
+        let mut species = Vec::new();
+        let mut declared = std::collections::HashSet::new();
+        for item in &m.items {
+            if let ItemKind::Species { name, items } = &item.kind {
+                if self.species_names.contains(&name.name) && declared.insert(name.name.clone()) {
+                    if let Some(s) = self.species(name, items, item.span) {
+                        species.push(s);
                     }
                 }
-                ItemKind::Species { name, items } => {
-                    if self.species_names.contains(&name.name) {
-                        if let Some(s) = self.species(name, items, item.span) {
-                            species.push(s);
-                        }
-                    }
-                }
-                _ => {}
             }
         }
 
@@ -2718,6 +2731,12 @@ impl<'a> Checker<'a> {
                     "concentrations are read in reactions (per node) and cell rules (per cell)",
                 ),
             },
+            Some(NameKind::Kinetic(i))
+                if matches!(scope, Scope::Node | Scope::Cell)
+                    && self.kinetic_uniform.get(i).copied().flatten().is_some() =>
+            {
+                Val::F(self.arena.constant(self.kinetic_uniform[i].unwrap()))
+            }
             Some(NameKind::Kinetic(i)) => match scope {
                 Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),
                 Scope::Cell => Val::F(
@@ -2814,10 +2833,13 @@ impl<'a> Checker<'a> {
                     )
                 } else if who != CellRef::This && self.kinetic_names.iter().any(|n| n == f) {
                     let i = self.kinetic_names.iter().position(|n| n == f).unwrap();
-                    Val::F(
-                        self.arena
-                            .input(Input::Cell(who, CellAttr::Kinetic(i as u32))),
-                    )
+                    match self.kinetic_uniform.get(i).copied().flatten() {
+                        Some(v) => Val::F(self.arena.constant(v)),
+                        None => Val::F(
+                            self.arena
+                                .input(Input::Cell(who, CellAttr::Kinetic(i as u32))),
+                        ),
+                    }
                 } else {
                     let mut cands: Vec<&str> = BUILTIN_CELL_ATTRS.to_vec();
                     cands.extend(self.cell_attr_names.iter().map(String::as_str));
@@ -3230,11 +3252,25 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// `hill(x, K, n)` = x^n / (K^n + x^n); with a small whole constant n the powers are
+    /// products, as for `^`.
+    fn hill(&mut self, x: Handle, k: Handle, n: Handle) -> Handle {
+        match self.arena.as_const(n) {
+            Some(v) if v.fract() == 0.0 && v.abs() <= 4.0 => {
+                let xn = self.power(x, n);
+                let kn = self.power(k, n);
+                let den = self.arena.binary(BinOp::Add, kn, xn);
+                self.arena.binary(BinOp::Div, xn, den)
+            }
+            _ => self.arena.hill(x, k, n),
+        }
+    }
+
     /// `x ^ n`: small whole exponents become products (exact, and as cheap as it gets).
     fn power(&mut self, x: Handle, y: Handle) -> Handle {
         let a = &mut self.arena;
         match a.as_const(y) {
-            Some(n) if n.fract() == 0.0 && n.abs() <= 4.0 && a.as_const(x).is_none() => {
+            Some(n) if n.fract() == 0.0 && n.abs() <= 4.0 => {
                 let k = n.abs() as u32;
                 let p = match k {
                     0 => return a.constant(1.0),
@@ -3421,7 +3457,7 @@ impl<'a> Checker<'a> {
             "tanh" => un(a, UnOp::Tanh),
             "abs" => un(a, UnOp::Abs),
             "floor" => un(a, UnOp::Floor),
-            "pow" => Val::F(a.binary(BinOp::Pow, hs[0], hs[1])),
+            "pow" => Val::F(self.power(hs[0], hs[1])),
             "min" | "max" => {
                 let op = if f == "min" { BinOp::Min } else { BinOp::Max };
                 let mut acc = hs[0];
@@ -3430,7 +3466,7 @@ impl<'a> Checker<'a> {
                 }
                 Val::F(acc)
             }
-            "hill" => Val::F(a.hill(hs[0], hs[1], hs[2])),
+            "hill" => Val::F(self.hill(hs[0], hs[1], hs[2])),
             "vec" => Val::V(hs[0], hs[1]),
             "norm" => {
                 let Val::V(x, y) = vals[0] else {
