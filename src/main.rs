@@ -10,6 +10,10 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+macro_rules! emitln {
+    ($($arg:tt)*) => { emit(&format!("{}\n", format!($($arg)*))) };
+}
+
 #[derive(Parser)]
 #[command(
     name = "polymorph",
@@ -98,6 +102,20 @@ fn print_diagnostics(diags: &[Diagnostic], file: &str, source: &str) {
     }
 }
 
+/// Writes to standard output; a closed pipe (`polymorph check m.pm | head`) ends the program
+/// quietly instead of panicking.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if out
+        .write_all(text.as_bytes())
+        .and_then(|_| out.flush())
+        .is_err()
+    {
+        std::process::exit(exit::OK);
+    }
+}
+
 fn ms(d: std::time::Duration) -> String {
     format!("{:.2} ms", d.as_secs_f64() * 1e3)
 }
@@ -128,7 +146,7 @@ fn cmd_check(
         return exit::INVALID;
     };
     if dump_ir {
-        print!("{}", polymorph::ir::dump::dump(&ir));
+        emit(&polymorph::ir::dump::dump(&ir));
     }
     let specs = kernel_specs(&ir);
     let compiled = if jit {
@@ -144,7 +162,7 @@ fn cmd_check(
     };
     let (text, stable) = polymorph::report::summary(&ir, &source, &display);
     if !dump_ir {
-        print!("{text}");
+        emit(&text);
     }
     let kernels: Vec<String> = specs
         .iter()
@@ -169,7 +187,7 @@ fn cmd_check(
         "interpreted (--no-jit)"
     };
     if !dump_ir {
-        println!(
+        emitln!(
             "kernels    {how}: {}",
             if kernels.is_empty() {
                 "none".into()
@@ -179,7 +197,7 @@ fn cmd_check(
         );
     }
     if timings {
-        println!(
+        emitln!(
             "timings    parse {}, check {}",
             ms(checked.parse_time),
             ms(checked.check_time)
@@ -194,7 +212,7 @@ fn cmd_check(
                     format!("{} {}", k.kernel.role.name(), ms(k.compile_time))
                 })
                 .collect();
-            println!(
+            emitln!(
                 "           jit {}, link {}; all kernels {}",
                 parts.join(", "),
                 ms(c.finalize_time),

@@ -298,6 +298,9 @@ impl Arena {
                 if let Some(b) = self.as_bool(a) {
                     return self.boolean(!b);
                 }
+                if let Node::Unary(UnOp::Not, inner) = self.node(a) {
+                    return inner;
+                }
             }
             UnOp::BoolToF64 => {
                 if let Some(b) = self.as_bool(a) {
@@ -332,7 +335,48 @@ impl Arena {
                 }
             }
         }
+        if let Some(h) = self.identity(op, a, b) {
+            return h;
+        }
         self.push(Node::Binary(op, a, b), op.result())
+    }
+
+    /// Rewrites that give the same bits for every operand value (NaN, -0 and Inf included).
+    fn identity(&mut self, op: BinOp, a: Handle, b: Handle) -> Option<Handle> {
+        let (ca, cb) = (self.as_const(a), self.as_const(b));
+        let is = |c: Option<f64>, v: f64| c.is_some_and(|c| c.to_bits() == v.to_bits());
+        match op {
+            BinOp::Mul if is(cb, 1.0) => Some(a),
+            BinOp::Mul if is(ca, 1.0) => Some(b),
+            BinOp::Div if is(cb, 1.0) => Some(a),
+            BinOp::Sub if is(cb, 0.0) => Some(a),
+            BinOp::Add if is(cb, -0.0) => Some(a),
+            BinOp::Add if is(ca, -0.0) => Some(b),
+            // A condition times a finite number: choose instead of multiplying (0 * c keeps
+            // the sign of zero that the product would have).
+            BinOp::Mul => {
+                let (flag, c) = match (self.node(a), self.node(b)) {
+                    (Node::Unary(UnOp::BoolToF64, f), _) if cb.is_some_and(f64::is_finite) => {
+                        (f, b)
+                    }
+                    (_, Node::Unary(UnOp::BoolToF64, f)) if ca.is_some_and(f64::is_finite) => {
+                        (f, a)
+                    }
+                    _ => return None,
+                };
+                let zero = self.constant(0.0 * self.as_const(c).unwrap());
+                Some(self.select(flag, c, zero))
+            }
+            BinOp::And | BinOp::Or => {
+                let and = op == BinOp::And;
+                match (self.as_bool(a), self.as_bool(b)) {
+                    (Some(x), _) => Some(if x == and { b } else { a }),
+                    (_, Some(y)) => Some(if y == and { a } else { b }),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
     }
 
     pub fn select(&mut self, c: Handle, a: Handle, b: Handle) -> Handle {
