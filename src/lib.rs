@@ -8,6 +8,7 @@ pub mod io;
 pub mod ir;
 pub mod jit;
 pub mod lang;
+pub mod mechanics;
 pub mod report;
 
 /// Exit codes shared by every command.

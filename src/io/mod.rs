@@ -1,1 +1,2 @@
 pub mod off;
+pub mod vtk;

@@ -1,0 +1,159 @@
+//! The forces of one cell on its own vertices (physics.md section 2), each term in one place
+//! and named as there. All are accelerations (per unit vertex mass). A term whose coefficient
+//! is zero for the whole tissue is skipped.
+
+use super::params::{CellInputs, MechParams};
+use super::tissue::Tissue;
+
+/// Which optional terms are on for this step (decided once per step, not per vertex).
+#[derive(Debug, Clone, Copy)]
+pub struct Terms {
+    pub area: bool,
+    pub contractility: bool,
+    pub line_tension: bool,
+    pub bending: bool,
+    pub gravity: bool,
+    pub hydrostatics: bool,
+    pub drag: bool,
+    pub damping: bool,
+}
+
+impl Terms {
+    pub fn new(inputs: &CellInputs, p: &MechParams) -> Self {
+        Terms {
+            area: !inputs.area_stiffness.is_zero(),
+            contractility: !inputs.contractility.is_zero(),
+            line_tension: !inputs.line_tension.is_zero(),
+            bending: !inputs.bending_stiffness.is_zero(),
+            gravity: p.gl != 0.0,
+            hydrostatics: p.rho * p.g != 0.0,
+            drag: p.rho * p.cd != 0.0,
+            damping: p.cv != 0.0,
+        }
+    }
+}
+
+/// The rectangle that walls keep the vertices in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Walls {
+    pub x0: f64,
+    pub x1: f64,
+    pub y0: f64,
+    pub y1: f64,
+}
+
+/// Writes the accelerations of cell `p`'s vertices into `ax`, `ay` (its vertex range).
+#[allow(clippy::too_many_arguments)]
+pub fn cell_forces(
+    t: &Tissue,
+    p: usize,
+    area: f64,
+    inputs: &CellInputs,
+    params: &MechParams,
+    terms: Terms,
+    walls: Option<Walls>,
+    ax: &mut [f64],
+    ay: &mut [f64],
+) {
+    let r = t.range(p);
+    let (x, y) = (&t.x[r.clone()], &t.y[r.clone()]);
+    let (vx, vy) = (&t.vx[r.clone()], &t.vy[r.clone()]);
+    let rest = &t.rest[r];
+    let n = x.len();
+    let ka = inputs.area_stiffness.get(p);
+    let kl = inputs.contractility.get(p);
+    let gamma = inputs.line_tension.get(p);
+    let kb = inputs.bending_stiffness.get(p);
+    let a0 = t.target_area[p];
+    let pressure = 0.5 * ka * (area - a0);
+    // Inverse stretch ratio s = L0 / sqrt(4 pi A0 / C).
+    let s = if terms.contractility {
+        let l0: f64 = rest.iter().sum();
+        l0 / (4.0 * std::f64::consts::PI * a0 / params.shape_factor).sqrt()
+    } else {
+        0.0
+    };
+    let hydro = params.rho * params.g / 6.0 * (2.0 * f64::from(t.phase[p]) - 1.0);
+    let (cell_ax, cell_ay) = match inputs.acceleration {
+        Some((gx, gy)) => (gx[p], gy[p]),
+        None => (0.0, 0.0),
+    };
+    for i in 0..n {
+        let im = if i == 0 { n - 1 } else { i - 1 };
+        let ip = if i + 1 == n { 0 } else { i + 1 };
+        let (e1x, e1y) = (x[i] - x[im], y[i] - y[im]);
+        let (e2x, e2y) = (x[ip] - x[i], y[ip] - y[i]);
+        let l1 = e1x.hypot(e1y);
+        let l2 = e2x.hypot(e2y);
+        // Unnormalised inward normal n = rot(e1 + e2), rot(x, y) = (-y, x).
+        let (nx, ny) = (-(e1y + e2y), e1x + e2x);
+        let mut fx = cell_ax;
+        let mut fy = cell_ay - params.gl;
+        if terms.area {
+            fx += pressure * nx;
+            fy += pressure * ny;
+        }
+        if terms.contractility {
+            let c1 = s / rest[im] - 1.0 / l1;
+            let c2 = s / rest[i] - 1.0 / l2;
+            fx -= kl * (c1 * e1x - c2 * e2x);
+            fy -= kl * (c1 * e1y - c2 * e2y);
+        }
+        if terms.line_tension {
+            fx -= gamma * (e1x / l1 - e2x / l2);
+            fy -= gamma * (e1y / l1 - e2y / l2);
+        }
+        if terms.hydrostatics {
+            let ysum = y[im] + y[i] + y[ip];
+            let cross = e1x * e2y - e1y * e2x;
+            fx += hydro * ysum * nx;
+            fy += hydro * (ysum * ny - cross);
+        }
+        if terms.bending && kb != 0.0 {
+            let imm = if im == 0 { n - 1 } else { im - 1 };
+            let ipp = if ip + 1 == n { 0 } else { ip + 1 };
+            let (e0x, e0y) = (x[im] - x[imm], y[im] - y[imm]);
+            let (e3x, e3y) = (x[ipp] - x[ip], y[ipp] - y[ip]);
+            let l0 = e0x.hypot(e0y);
+            let l3 = e3x.hypot(e3y);
+            let b0 = l0 * l1 + e0x * e1x + e0y * e1y;
+            let b1 = l1 * l2 + e1x * e2x + e1y * e2y;
+            let b2 = l2 * l3 + e2x * e3x + e2y * e3y;
+            let a0_ = (e0x * e1y - e0y * e1x) / b0;
+            let a1 = (e1x * e2y - e1y * e2x) / b1;
+            let a2 = (e2x * e3y - e2y * e3x) / b2;
+            let c0 = a0_ / ((l0 + l1) * b0);
+            let c1 = a1 / ((l1 + l2) * b1);
+            let c2 = a2 / ((l2 + l3) * b2);
+            // rot(e0) - a0 e0, n - a1 (e1 - e2), rot(e3) + a2 e3
+            let bx =
+                c0 * (-e0y - a0_ * e0x) - c1 * (nx - a1 * (e1x - e2x)) + c2 * (-e3y + a2 * e3x);
+            let by = c0 * (e0x - a0_ * e0y) - c1 * (ny - a1 * (e1y - e2y)) + c2 * (e3x + a2 * e3y);
+            fx -= 8.0 * kb * bx;
+            fy -= 8.0 * kb * by;
+        }
+        if terms.damping || terms.drag {
+            let mut c = params.cv;
+            if terms.drag {
+                c += params.rho * params.cd / 4.0 * (vx[i] * nx + vy[i] * ny).abs();
+            }
+            fx -= c * vx[i];
+            fy -= c * vy[i];
+        }
+        if let Some(w) = walls {
+            let kd = params.kd;
+            if x[i] < w.x0 {
+                fx += kd * (w.x0 - x[i]);
+            } else if x[i] > w.x1 {
+                fx -= kd * (x[i] - w.x1);
+            }
+            if y[i] < w.y0 {
+                fy += kd * (w.y0 - y[i]);
+            } else if y[i] > w.y1 {
+                fy -= kd * (y[i] - w.y1);
+            }
+        }
+        ax[i] = fx;
+        ay[i] = fy;
+    }
+}

@@ -1,0 +1,211 @@
+//! One mechanics step, stage by stage (physics.md section 4): remesh, forces, contact,
+//! semi-implicit Euler, growth, division, removal. Each stage has its timer.
+
+use super::contact::{self, CellList, Topology};
+use super::forces::{self, Terms, Walls};
+use super::params::{CellInputs, MechParams};
+use super::random::Streams;
+use super::tissue::Tissue;
+use super::topology;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Wall time spent in each stage since the engine was made.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Timers {
+    pub remesh: Duration,
+    pub forces: Duration,
+    pub contact: Duration,
+    pub integrate: Duration,
+    pub topology: Duration,
+}
+
+/// What a step changed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StepEvents {
+    /// (mother's index = first daughter's, second daughter's index) per division.
+    pub divisions: Vec<(usize, usize)>,
+    pub removed: usize,
+    pub contacts: usize,
+}
+
+/// The mechanics engine: constants, walls and the buffers reused between steps.
+#[derive(Debug, Clone)]
+pub struct Mechanics {
+    pub params: MechParams,
+    pub walls: Option<Walls>,
+    pub timers: Timers,
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    areas: Vec<f64>,
+    list: CellList,
+    topo: Topology,
+}
+
+/// Splits `a` into one slice per cell.
+fn per_cell<'a>(a: &'a mut [f64], offsets: &[usize]) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(offsets.len().saturating_sub(1));
+    let mut rest = a;
+    for w in offsets.windows(2) {
+        let (head, tail) = rest.split_at_mut(w[1] - w[0]);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+impl Mechanics {
+    pub fn new(params: MechParams, walls: Option<Walls>) -> Self {
+        Mechanics {
+            params,
+            walls,
+            timers: Timers::default(),
+            ax: Vec::new(),
+            ay: Vec::new(),
+            areas: Vec::new(),
+            list: CellList::default(),
+            topo: Topology::default(),
+        }
+    }
+
+    /// The cell areas computed by the last step (after integration).
+    pub fn areas(&self) -> &[f64] {
+        &self.areas
+    }
+
+    /// Neighbour counts of the current tissue (for output; rebuilds the cell list).
+    pub fn neighbour_counts(&mut self, t: &Tissue) -> Vec<u32> {
+        self.topo.build(t);
+        let reach = self.params.lmax.max(max_edge(t)) + self.params.drmax();
+        self.list.build(&t.x, &t.y, reach);
+        contact::neighbour_counts(t, &self.topo, &self.list, &self.params)
+    }
+
+    /// Advances the tissue by `dt` from time `time`.
+    pub fn step(
+        &mut self,
+        t: &mut Tissue,
+        inputs: &CellInputs,
+        dt: f64,
+        time: f64,
+        streams: &Streams,
+    ) -> StepEvents {
+        let mut events = StepEvents::default();
+        let clock = Instant::now();
+        topology::remesh(t, &self.params);
+        let nv = t.vertex_count();
+        let nc = t.cell_count();
+        self.timers.remesh += clock.elapsed();
+
+        // Internal forces, cell by cell.
+        let clock = Instant::now();
+        self.areas.resize(nc, 0.0);
+        self.areas
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(p, a)| *a = t.area(p));
+        self.ax.resize(nv, 0.0);
+        self.ay.resize(nv, 0.0);
+        let terms = Terms::new(inputs, &self.params);
+        {
+            let axs = per_cell(&mut self.ax, &t.offsets);
+            let ays = per_cell(&mut self.ay, &t.offsets);
+            let (tt, params, walls, areas) = (&*t, &self.params, self.walls, &self.areas);
+            axs.into_par_iter()
+                .zip(ays)
+                .enumerate()
+                .for_each(|(p, (ax, ay))| {
+                    forces::cell_forces(tt, p, areas[p], inputs, params, terms, walls, ax, ay);
+                });
+        }
+        self.timers.forces += clock.elapsed();
+
+        // Contact.
+        let clock = Instant::now();
+        self.topo.build(t);
+        let reach = max_edge(t) + self.params.drmax();
+        self.list.build(&t.x, &t.y, reach);
+        events.contacts = contact::contact_forces(
+            t,
+            &self.topo,
+            &self.list,
+            inputs,
+            &self.params,
+            &mut self.ax,
+            &mut self.ay,
+        );
+        self.timers.contact += clock.elapsed();
+
+        // Semi-implicit Euler for every non-rigid cell, then growth.
+        let clock = Instant::now();
+        {
+            let xs = per_cell(&mut t.x, &t.offsets);
+            let ys = per_cell(&mut t.y, &t.offsets);
+            let vxs = per_cell(&mut t.vx, &t.offsets);
+            let vys = per_cell(&mut t.vy, &t.offsets);
+            let (ax, ay, offsets, rigid) = (&self.ax, &self.ay, &t.offsets, &t.rigid);
+            xs.into_par_iter()
+                .zip(ys)
+                .zip(vxs)
+                .zip(vys)
+                .enumerate()
+                .for_each(|(p, (((x, y), vx), vy))| {
+                    if rigid[p] {
+                        return;
+                    }
+                    let o = offsets[p];
+                    for i in 0..x.len() {
+                        vx[i] += dt * ax[o + i];
+                        vy[i] += dt * ay[o + i];
+                        x[i] += dt * vx[i];
+                        y[i] += dt * vy[i];
+                    }
+                });
+        }
+        let beta = self.params.beta;
+        {
+            let (tt, areas) = (&*t, &mut self.areas);
+            areas
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(p, a)| *a = tt.area(p));
+        }
+        for p in 0..nc {
+            let alpha = inputs.growth_rate.get(p);
+            if !t.rigid[p] && (self.areas[p] > beta * t.target_area[p] || alpha < 0.0) {
+                t.target_area[p] += alpha * dt;
+            }
+        }
+        self.timers.integrate += clock.elapsed();
+
+        // Division, then removal (which renumbers the cells after it).
+        let clock = Instant::now();
+        let max_area = |p: usize| inputs.max_area.get(p);
+        events.divisions =
+            topology::divide_all(t, &self.areas, &max_area, time + dt, &self.params, streams);
+        events.removed = topology::remove_vanished(t, &self.params);
+        if !events.divisions.is_empty() || events.removed > 0 {
+            self.areas = (0..t.cell_count()).map(|p| t.area(p)).collect();
+        }
+        self.timers.topology += clock.elapsed();
+        events
+    }
+}
+
+/// The longest edge of the tissue.
+pub fn max_edge(t: &Tissue) -> f64 {
+    (0..t.cell_count())
+        .into_par_iter()
+        .map(|p| {
+            let r = t.range(p);
+            let n = r.len();
+            let (x, y) = (&t.x[r.clone()], &t.y[r]);
+            (0..n)
+                .map(|i| {
+                    let j = if i + 1 == n { 0 } else { i + 1 };
+                    (x[j] - x[i]).hypot(y[j] - y[i])
+                })
+                .fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
+}

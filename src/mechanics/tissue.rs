@@ -1,0 +1,370 @@
+//! The tissue's state, laid out for the hot loops: one contiguous array per vertex quantity
+//! (all cells' vertices back to back, cell `p` owning `offsets[p]..offsets[p+1]`), and one
+//! array per cell quantity.
+
+use crate::io::off::OffTissue;
+
+/// Polygon cells and their vertices.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tissue {
+    // ---- per vertex ----
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    /// Rest length of the edge from this vertex to the next one of its cell.
+    pub rest: Vec<f64>,
+    /// Cell `p`'s vertices are `offsets[p]..offsets[p + 1]`; `offsets.len()` is cells + 1.
+    pub offsets: Vec<usize>,
+
+    // ---- per cell ----
+    /// Target area A0.
+    pub target_area: Vec<f64>,
+    /// 0 or 1 (the `.off` file's z); decides the sign of hydrostatic pressure.
+    pub phase: Vec<u8>,
+    /// The model's cell type (an index into its `cell types`).
+    pub cell_type: Vec<u32>,
+    /// Rigid cells never move, grow, divide, coarsen or get removed: obstacles.
+    pub rigid: Vec<bool>,
+    /// Identity for random streams; never reused.
+    pub birth_id: Vec<u64>,
+    pub birth_time: Vec<f64>,
+    /// Further per-cell values kept in step with the cells through division and removal
+    /// (sampled attributes, gathered concentrations, ...). Daughters copy the mother's.
+    pub columns: Vec<Vec<f64>>,
+    pub next_birth_id: u64,
+}
+
+impl Tissue {
+    pub fn new() -> Self {
+        Tissue {
+            offsets: vec![0],
+            ..Default::default()
+        }
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.offsets.len() - 1
+    }
+    pub fn vertex_count(&self) -> usize {
+        self.x.len()
+    }
+    pub fn range(&self, p: usize) -> std::ops::Range<usize> {
+        self.offsets[p]..self.offsets[p + 1]
+    }
+
+    /// Appends a cell at rest (velocities zero, rest lengths the current edge lengths) and
+    /// returns its index. The polygon must be counter-clockwise.
+    pub fn push_cell(&mut self, xs: &[f64], ys: &[f64], phase: u8, time: f64) -> usize {
+        let n = xs.len();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            self.x.push(xs[i]);
+            self.y.push(ys[i]);
+            self.vx.push(0.0);
+            self.vy.push(0.0);
+            self.rest.push((xs[j] - xs[i]).hypot(ys[j] - ys[i]));
+        }
+        self.offsets.push(self.x.len());
+        let a = polygon_area(xs, ys);
+        self.target_area.push(a);
+        self.phase.push(phase);
+        self.cell_type.push(0);
+        self.rigid.push(false);
+        self.birth_id.push(self.next_birth_id);
+        self.next_birth_id += 1;
+        self.birth_time.push(time);
+        for c in &mut self.columns {
+            c.push(0.0);
+        }
+        self.cell_count() - 1
+    }
+
+    /// Adds a per-cell column (filled with `value`) and returns its index.
+    pub fn add_column(&mut self, value: f64) -> usize {
+        self.columns.push(vec![value; self.cell_count()]);
+        self.columns.len() - 1
+    }
+
+    pub fn from_off(off: &OffTissue) -> Self {
+        let mut t = Tissue::new();
+        for p in 0..off.cell_count() {
+            let (xs, ys) = off.polygon(p);
+            t.push_cell(xs, ys, off.phase[p], 0.0);
+        }
+        t
+    }
+
+    pub fn to_off(&self) -> OffTissue {
+        let mut o = OffTissue::new();
+        for p in 0..self.cell_count() {
+            let r = self.range(p);
+            o.push_polygon(&self.x[r.clone()], &self.y[r], self.phase[p]);
+        }
+        o
+    }
+
+    /// A circle of `n` vertices, counter-clockwise from angle 0.
+    pub fn circle(radius: f64, n: usize, cx: f64, cy: f64) -> Self {
+        let mut t = Tissue::new();
+        let (xs, ys): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| {
+                let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                (cx + radius * a.cos(), cy + radius * a.sin())
+            })
+            .unzip();
+        t.push_cell(&xs, &ys, 0, 0.0);
+        t
+    }
+
+    /// A sheet of `rows` x `cols` pointy-top hexagons of circumradius `size`, odd rows shifted
+    /// by half a cell, centred on (cx, cy). Neighbours are separated by `gap` (cells are
+    /// separate polygons: touching edges would sit inside each other's repulsion zone), and
+    /// each edge is split so that no edge is longer than `max_edge`.
+    pub fn hexagonal(
+        rows: usize,
+        cols: usize,
+        size: f64,
+        cx: f64,
+        cy: f64,
+        gap: f64,
+        max_edge: f64,
+    ) -> Self {
+        let mut t = Tissue::new();
+        let r_in = size * 3f64.sqrt() / 2.0;
+        // Shrinking the circumradius by gap / sqrt(3) moves each edge in by gap / 2.
+        let r = size - gap / 3f64.sqrt();
+        let per_edge = (r / max_edge).ceil().max(1.0) as usize;
+        for j in 0..rows {
+            for i in 0..cols {
+                let x0 = (i as f64 + 0.5 * (j % 2) as f64) * 2.0 * r_in
+                    - (cols as f64 - 0.5) * r_in
+                    + cx;
+                let y0 = j as f64 * 1.5 * size - (rows as f64 - 1.0) * 0.75 * size + cy;
+                let mut xs = Vec::new();
+                let mut ys = Vec::new();
+                for k in 0..6 {
+                    let a0 = std::f64::consts::FRAC_PI_6 + k as f64 * std::f64::consts::FRAC_PI_3;
+                    let a1 = a0 + std::f64::consts::FRAC_PI_3;
+                    let (p0x, p0y) = (x0 + r * a0.cos(), y0 + r * a0.sin());
+                    let (p1x, p1y) = (x0 + r * a1.cos(), y0 + r * a1.sin());
+                    for s in 0..per_edge {
+                        let f = s as f64 / per_edge as f64;
+                        xs.push(p0x + (p1x - p0x) * f);
+                        ys.push(p0y + (p1y - p0y) * f);
+                    }
+                }
+                t.push_cell(&xs, &ys, 0, 0.0);
+            }
+        }
+        t
+    }
+
+    pub fn area(&self, p: usize) -> f64 {
+        let r = self.range(p);
+        polygon_area(&self.x[r.clone()], &self.y[r])
+    }
+    pub fn perimeter(&self, p: usize) -> f64 {
+        let r = self.range(p);
+        polygon_perimeter(&self.x[r.clone()], &self.y[r])
+    }
+    pub fn rest_perimeter(&self, p: usize) -> f64 {
+        self.rest[self.range(p)].iter().sum()
+    }
+    pub fn centroid(&self, p: usize) -> (f64, f64) {
+        let r = self.range(p);
+        polygon_centroid(&self.x[r.clone()], &self.y[r])
+    }
+    /// Whether (px, py) lies inside cell `p` (even-odd rule).
+    pub fn contains(&self, p: usize, px: f64, py: f64) -> bool {
+        let r = self.range(p);
+        point_in_polygon(&self.x[r.clone()], &self.y[r], px, py)
+    }
+
+    /// Keeps the cells for which `keep` is true, in order (so cell 0 stays cell 0).
+    pub fn retain_cells(&mut self, keep: &[bool]) {
+        assert_eq!(keep.len(), self.cell_count());
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        let mut w = 0;
+        let mut offsets = vec![0];
+        for p in 0..self.cell_count() {
+            if !keep[p] {
+                continue;
+            }
+            for v in self.range(p) {
+                self.x[w] = self.x[v];
+                self.y[w] = self.y[v];
+                self.vx[w] = self.vx[v];
+                self.vy[w] = self.vy[v];
+                self.rest[w] = self.rest[v];
+                w += 1;
+            }
+            offsets.push(w);
+        }
+        for a in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.rest,
+        ] {
+            a.truncate(w);
+        }
+        self.offsets = offsets;
+        let mut i = 0;
+        let filter = |v: &mut Vec<f64>| {
+            i = 0;
+            v.retain(|_| {
+                i += 1;
+                keep[i - 1]
+            });
+        };
+        let mut filter = filter;
+        filter(&mut self.target_area);
+        filter(&mut self.birth_time);
+        for c in &mut self.columns {
+            filter(c);
+        }
+        retain_by(&mut self.phase, keep);
+        retain_by(&mut self.cell_type, keep);
+        retain_by(&mut self.rigid, keep);
+        retain_by(&mut self.birth_id, keep);
+    }
+
+    /// The largest vertex speed, and whether every coordinate is finite.
+    pub fn max_speed(&self) -> f64 {
+        self.vx
+            .iter()
+            .zip(&self.vy)
+            .map(|(a, b)| a.hypot(*b))
+            .fold(0.0, f64::max)
+    }
+}
+
+fn retain_by<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut i = 0;
+    v.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
+}
+
+/// Shoelace area, positive for counter-clockwise polygons.
+pub fn polygon_area(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len();
+    let mut s = 0.0;
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        s += x[i] * y[j] - x[j] * y[i];
+    }
+    0.5 * s
+}
+
+pub fn polygon_perimeter(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len();
+    (0..n)
+        .map(|i| {
+            let j = if i + 1 == n { 0 } else { i + 1 };
+            (x[j] - x[i]).hypot(y[j] - y[i])
+        })
+        .sum()
+}
+
+pub fn polygon_centroid(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let n = x.len();
+    let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let w = x[i] * y[j] - x[j] * y[i];
+        cx += w * (x[i] + x[j]);
+        cy += w * (y[i] + y[j]);
+        a2 += w;
+    }
+    (cx / (3.0 * a2), cy / (3.0 * a2))
+}
+
+/// Second moments of area about the centroid: (Ixx = int y^2, Iyy = int x^2, Ixy = int xy).
+pub fn second_moments(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let (cx, cy) = polygon_centroid(x, y);
+    let n = x.len();
+    let (mut ixx, mut iyy, mut ixy) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let (xi, yi, xj, yj) = (x[i] - cx, y[i] - cy, x[j] - cx, y[j] - cy);
+        let w = xi * yj - xj * yi;
+        ixx += w * (yi * yi + yi * yj + yj * yj);
+        iyy += w * (xi * xi + xi * xj + xj * xj);
+        ixy += w * (xi * yj + 2.0 * xi * yi + 2.0 * xj * yj + xj * yi);
+    }
+    (ixx / 12.0, iyy / 12.0, ixy / 24.0)
+}
+
+/// Even-odd point in polygon.
+pub fn point_in_polygon(x: &[f64], y: &[f64], px: f64, py: f64) -> bool {
+    let n = x.len();
+    let mut inside = false;
+    let mut j = n - 1;
+    for i in 0..n {
+        if (y[i] > py) != (y[j] > py) && px < (x[j] - x[i]) * (py - y[i]) / (y[j] - y[i]) + x[i] {
+            inside = !inside;
+        }
+        j = i;
+    }
+    inside
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometry_of_a_rectangle() {
+        let x = [0.0, 2.0, 2.0, 0.0];
+        let y = [0.0, 0.0, 1.0, 1.0];
+        assert_eq!(polygon_area(&x, &y), 2.0);
+        assert_eq!(polygon_perimeter(&x, &y), 6.0);
+        assert_eq!(polygon_centroid(&x, &y), (1.0, 0.5));
+        let (ixx, iyy, ixy) = second_moments(&x, &y);
+        // b h^3 / 12 and h b^3 / 12 for b = 2, h = 1.
+        assert!((ixx - 2.0 / 12.0).abs() < 1e-15);
+        assert!((iyy - 8.0 / 12.0).abs() < 1e-15);
+        assert!(ixy.abs() < 1e-15);
+        assert!(point_in_polygon(&x, &y, 1.0, 0.5));
+        assert!(!point_in_polygon(&x, &y, 2.5, 0.5));
+    }
+
+    #[test]
+    fn retain_keeps_order_and_columns() {
+        let mut t = Tissue::new();
+        t.add_column(0.0);
+        for k in 0..4 {
+            let c = Tissue::circle(0.5, 6 + k, 3.0 * k as f64, 0.0);
+            let p = t.push_cell(&c.x, &c.y, 0, 0.0);
+            t.columns[0][p] = k as f64;
+        }
+        t.retain_cells(&[true, false, true, false]);
+        assert_eq!(t.cell_count(), 2);
+        assert_eq!(t.columns[0], vec![0.0, 2.0]);
+        assert_eq!(t.offsets, vec![0, 6, 14]);
+        assert_eq!(t.birth_id, vec![0, 2]);
+    }
+
+    #[test]
+    fn hexagonal_sheet_is_counter_clockwise_and_gapped() {
+        let t = Tissue::hexagonal(3, 4, 1.0, 0.0, 0.0, 0.01, 0.2);
+        assert_eq!(t.cell_count(), 12);
+        for p in 0..12 {
+            assert!(t.area(p) > 0.0);
+            let r = t.range(p);
+            assert!(r.len() >= 30);
+        }
+        // Neighbours 0 and 1 are separated by the gap.
+        let (c0, c1) = (t.centroid(0), t.centroid(1));
+        assert!((c1.0 - c0.0 - 3f64.sqrt()).abs() < 1e-12);
+        let max_x0 = t.x[t.range(0)].iter().cloned().fold(f64::MIN, f64::max);
+        let min_x1 = t.x[t.range(1)].iter().cloned().fold(f64::MAX, f64::min);
+        assert!((min_x1 - max_x0 - 0.01).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,444 @@
+//! The mechanics engine through its Rust API: relaxation, contact, momentum, division,
+//! growth from one cell, and bitwise determinism across thread counts.
+
+use polymorph::io::off;
+use polymorph::mechanics::forces::Walls;
+use polymorph::mechanics::random::{Purpose, Streams, lognormal};
+use polymorph::mechanics::tissue::point_in_polygon;
+use polymorph::mechanics::topology::{divide, division_axis};
+use polymorph::mechanics::{CellInputs, Field, MechParams, Mechanics, PairField, Tissue};
+use std::path::Path;
+
+const DT: f64 = 1e-4;
+
+fn run(m: &mut Mechanics, t: &mut Tissue, inputs: &CellInputs, steps: usize) {
+    let s = Streams::new(1);
+    for k in 0..steps {
+        m.step(t, inputs, DT, k as f64 * DT, &s);
+    }
+}
+
+fn no_growth() -> CellInputs<'static> {
+    CellInputs::defaults(0.0, 1e9)
+}
+
+#[test]
+fn area_elasticity_relaxes_to_the_target_area() {
+    let mut t = Tissue::circle(1.0, 40, 0.0, 0.0);
+    let a = t.area(0);
+    t.target_area[0] = 1.15 * a;
+    let inputs = CellInputs {
+        contractility: Field::Uniform(0.0),
+        line_tension: Field::Uniform(0.0),
+        ..no_growth()
+    };
+    let mut m = Mechanics::new(MechParams::default(), None);
+    run(&mut m, &mut t, &inputs, 20_000);
+    let rel = (t.area(0) - t.target_area[0]).abs() / t.target_area[0];
+    assert!(
+        rel < 1e-3,
+        "area {} vs target {}: {rel}",
+        t.area(0),
+        t.target_area[0]
+    );
+}
+
+#[test]
+fn with_tension_and_contractility_the_cell_reaches_a_steady_shape() {
+    let mut t = Tissue::circle(1.0, 40, 0.0, 0.0);
+    t.target_area[0] *= 1.1;
+    let mut m = Mechanics::new(MechParams::default(), None);
+    run(&mut m, &mut t, &no_growth(), 30_000);
+    let a1 = t.area(0);
+    run(&mut m, &mut t, &no_growth(), 1_000);
+    assert!(t.max_speed() < 1e-6, "max speed {}", t.max_speed());
+    assert!((t.area(0) - a1).abs() < 1e-9 * a1, "steady area");
+    // Line tension and contractility hold the area below the target.
+    assert!(t.area(0) < t.target_area[0]);
+}
+
+/// The smallest distance from a vertex of one cell to an edge of the other.
+fn gap(t: &Tissue, a: usize, b: usize) -> f64 {
+    let mut best = f64::MAX;
+    for (p, q) in [(a, b), (b, a)] {
+        let rq = t.range(q);
+        let n = rq.len();
+        for v in t.range(p) {
+            for i in 0..n {
+                let (i0, i1) = (rq.start + i, rq.start + (i + 1) % n);
+                let (ex, ey) = (t.x[i1] - t.x[i0], t.y[i1] - t.y[i0]);
+                let (wx, wy) = (t.x[v] - t.x[i0], t.y[v] - t.y[i0]);
+                let s = ((wx * ex + wy * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+                best = best.min((wx - s * ex).hypot(wy - s * ey));
+            }
+        }
+    }
+    best
+}
+
+fn pair(distance: f64) -> Tissue {
+    let mut t = Tissue::new();
+    for cx in [-0.5 * distance, 0.5 * distance] {
+        let c = Tissue::circle(0.5, 24, cx, 0.0);
+        t.push_cell(&c.x, &c.y, 0, 0.0);
+    }
+    t
+}
+
+/// Distance from vertex `v` to the nearest edge of cell `q`.
+fn vertex_gap(t: &Tissue, v: usize, q: usize) -> f64 {
+    let rq = t.range(q);
+    let n = rq.len();
+    (0..n)
+        .map(|i| {
+            let (i0, i1) = (rq.start + i, rq.start + (i + 1) % n);
+            let (ex, ey) = (t.x[i1] - t.x[i0], t.y[i1] - t.y[i0]);
+            let (wx, wy) = (t.x[v] - t.x[i0], t.y[v] - t.y[i0]);
+            let s = ((wx * ex + wy * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+            (wx - s * ex).hypot(wy - s * ey)
+        })
+        .fold(f64::MAX, f64::min)
+}
+
+/// Presses the pair together, releases it, and returns the sorted vertex gaps of the contact.
+fn settle_pair(params: &MechParams, line_tension: f64) -> Vec<f64> {
+    let mut t = pair(1.02);
+    let mut m = Mechanics::new(params.clone(), None);
+    let (ax, ay) = (vec![100.0, -100.0], vec![0.0, 0.0]);
+    let free = || CellInputs {
+        line_tension: Field::Uniform(line_tension),
+        ..no_growth()
+    };
+    let pressed = CellInputs {
+        acceleration: Some((&ax, &ay)),
+        ..free()
+    };
+    run(&mut m, &mut t, &pressed, 5_000);
+    run(&mut m, &mut t, &free(), 20_000);
+    assert!(t.max_speed() < 1e-3, "at rest");
+    let mut d: Vec<f64> = t
+        .range(0)
+        .map(|v| vertex_gap(&t, v, 1))
+        .chain(t.range(1).map(|v| vertex_gap(&t, v, 0)))
+        .filter(|&d| d < params.drmax())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    assert!(d.len() >= 4, "a contact of several vertices: {d:?}");
+    d
+}
+
+#[test]
+fn adhering_cells_settle_between_h_and_h_plus_sh() {
+    // At rest the rim of the contact (in the adhesion zone) pulls and its centre (just inside
+    // h) pushes back, so the gap of the contact is its mean vertex gap, which settles in the
+    // hardening zone [h, h + sh]; no vertex is pressed more than 1 % into the repulsion zone.
+    // Once with the defaults, once for cells that carry no inner pressure at rest (no line
+    // tension; the contractility's shape factor set to the polygon's isoperimetric ratio).
+    let c = Tissue::circle(0.5, 24, 0.0, 0.0);
+    let ratio = 4.0 * std::f64::consts::PI * c.area(0) / c.perimeter(0).powi(2);
+    for (p, line_tension) in [
+        (MechParams::default(), 1e4),
+        (
+            MechParams {
+                shape_factor: ratio,
+                ..MechParams::default()
+            },
+            0.0,
+        ),
+    ] {
+        let d = settle_pair(&p, line_tension);
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        assert!(
+            mean >= p.h && mean <= p.h + p.sh,
+            "contact gap {mean}: {d:?}"
+        );
+        assert!(
+            d[0] > 0.99 * p.h && d[d.len() - 1] <= p.h + p.sh,
+            "vertex gaps {d:?}"
+        );
+    }
+}
+
+#[test]
+fn without_adhesion_cells_pressed_together_stay_apart() {
+    let mut t = pair(1.02);
+    let p = MechParams::default();
+    let mut m = Mechanics::new(p.clone(), None);
+    // Push the two cells into each other for the whole run.
+    let (ax, ay) = (vec![200.0, -200.0], vec![0.0, 0.0]);
+    let inputs = CellInputs {
+        acceleration: Some((&ax, &ay)),
+        adhesion: PairField::Uniform(0.0),
+        ..no_growth()
+    };
+    let s = Streams::new(1);
+    let mut closest = f64::MAX;
+    for k in 0..10_000 {
+        m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
+        closest = closest.min(gap(&t, 0, 1));
+    }
+    assert!(closest >= p.h / 2.0, "closest approach {closest}");
+}
+
+#[test]
+fn a_colliding_pair_conserves_momentum() {
+    let mut t = Tissue::new();
+    // Cells of radius about 1, as in the default scene (much smaller ones are collapsed by the
+    // default line tension when undamped), with edges that stay inside the remeshing bounds.
+    let a = Tissue::circle(1.0, 48, -1.1, 0.0);
+    let b = Tissue::circle(0.9, 44, 0.95, 0.2);
+    t.push_cell(&a.x, &a.y, 0, 0.0);
+    t.push_cell(&b.x, &b.y, 0, 0.0);
+    for v in t.range(0) {
+        t.vx[v] = 1.0;
+        t.vy[v] = 0.3;
+    }
+    for v in t.range(1) {
+        t.vx[v] = -0.5;
+    }
+    let params = MechParams {
+        cv: 0.0,
+        ..MechParams::default()
+    };
+    let mut m = Mechanics::new(params, None);
+    let momentum = |t: &Tissue| (t.vx.iter().sum::<f64>(), t.vy.iter().sum::<f64>());
+    let p0 = momentum(&t);
+    let s = Streams::new(1);
+    let mut touched = false;
+    for k in 0..10_000 {
+        let e = m.step(&mut t, &no_growth(), DT, k as f64 * DT, &s);
+        touched |= e.contacts > 0;
+        assert_eq!(
+            t.vertex_count(),
+            92,
+            "no remeshing, which would change the vertex masses"
+        );
+    }
+    assert!(touched, "the cells collided");
+    let p1 = momentum(&t);
+    let rel = (p1.0 - p0.0).hypot(p1.1 - p0.1) / p0.0.hypot(p0.1);
+    assert!(rel < 1e-12, "momentum drift {rel}");
+}
+
+fn ellipse(a: f64, b: f64, n: usize) -> Tissue {
+    let mut t = Tissue::new();
+    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..n)
+        .map(|i| {
+            let th = std::f64::consts::TAU * (i as f64 + 0.37) / n as f64;
+            (a * th.cos(), b * th.sin())
+        })
+        .unzip();
+    t.push_cell(&xs, &ys, 0, 0.0);
+    t
+}
+
+#[test]
+fn division_cuts_across_the_long_axis_and_keeps_area() {
+    for angle in [0.0f64, 0.3, 1.2] {
+        let mut t = ellipse(2.0, 1.0, 120);
+        // Rotate the ellipse, so that the test does not favour the coordinate axes.
+        let (c, s) = (angle.cos(), angle.sin());
+        for v in 0..t.vertex_count() {
+            let (x, y) = (t.x[v], t.y[v]);
+            t.x[v] = c * x - s * y;
+            t.y[v] = s * x + c * y;
+        }
+        let mother = t.area(0);
+        let (ux, uy) = division_axis(&t.x, &t.y).unwrap();
+        // The short axis is (-sin, cos).
+        let dev = (ux * -s + uy * c).abs().min(1.0).acos().to_degrees();
+        assert!(dev < 1.0, "cut {dev} degrees off the short axis");
+        let before = t.clone();
+        let q = divide(&mut t, 0, 0.0, &MechParams::default(), &Streams::new(1)).expect("divides");
+        assert_eq!(t.cell_count(), 2);
+        assert!(t.range(0).len() >= 3 && t.range(q).len() >= 3);
+        assert_eq!(
+            t.range(0).len() + t.range(q).len(),
+            120,
+            "every vertex goes to a daughter"
+        );
+        // The daughters are separated by the strip between the two cut edges (physics.md: their
+        // end vertices at least h apart): the quadrilateral from the last vertex of daughter 2
+        // to the first of daughter 1, and from the last of daughter 1 to the first of daughter 2.
+        let corner = |p: usize, last: bool| {
+            let r = t.range(p);
+            let v = if last { r.end - 1 } else { r.start };
+            (t.x[v], t.y[v])
+        };
+        let quad = [
+            corner(q, true),
+            corner(0, false),
+            corner(0, true),
+            corner(q, false),
+        ];
+        let strip =
+            polymorph::mechanics::tissue::polygon_area(&quad.map(|c| c.0), &quad.map(|c| c.1));
+        assert!(strip > 0.0, "the strip is a proper quadrilateral");
+        let sum = t.area(0) + t.area(q) + strip;
+        assert!((sum - mother).abs() < 1e-12 * mother, "{sum} vs {mother}");
+        let gap = (quad[0].0 - quad[1].0)
+            .hypot(quad[0].1 - quad[1].1)
+            .min((quad[2].0 - quad[3].0).hypot(quad[2].1 - quad[3].1));
+        assert!(gap >= MechParams::default().h, "cut edge ends {gap} apart");
+        let _ = before;
+        // The cut is through the centroid: the halves are equal.
+        assert!((t.area(0) - t.area(q)).abs() < 0.02 * mother);
+        assert!((t.target_area[0] + t.target_area[q] - mother).abs() < 1e-12 * mother);
+    }
+}
+
+#[test]
+fn an_isotropic_cell_divides_along_a_random_but_reproducible_axis() {
+    let mut a = Tissue::circle(1.0, 64, 0.0, 0.0);
+    let mut b = a.clone();
+    assert!(division_axis(&a.x, &a.y).is_none());
+    divide(&mut a, 0, 0.0, &MechParams::default(), &Streams::new(5)).unwrap();
+    divide(&mut b, 0, 0.0, &MechParams::default(), &Streams::new(5)).unwrap();
+    assert_eq!(a, b);
+}
+
+/// Growth with the default per-cell draws: growth rate ~ lognormal(1, 0.3), division area
+/// ~ lognormal(pi, 0.1), drawn per cell from its own stream.
+struct Grower {
+    streams: Streams,
+}
+
+impl Grower {
+    fn draw(&self, t: &mut Tissue, p: usize) {
+        let mut rng = self.streams.rng(t.birth_id[p], Purpose::Attributes);
+        t.columns[0][p] = lognormal(&mut rng, 1.0, 0.3, None);
+        t.columns[1][p] = lognormal(&mut rng, std::f64::consts::PI, 0.1, None);
+    }
+}
+
+fn grow(t: &mut Tissue, steps: usize, frame: usize, walls: Option<Walls>) -> Vec<usize> {
+    let g = Grower {
+        streams: Streams::new(42),
+    };
+    t.add_column(0.0);
+    t.add_column(0.0);
+    for p in 0..t.cell_count() {
+        g.draw(t, p);
+    }
+    let mut m = Mechanics::new(MechParams::default(), walls);
+    let mut counts = vec![t.cell_count()];
+    for k in 0..steps {
+        let (alpha, amax) = (t.columns[0].clone(), t.columns[1].clone());
+        let inputs = CellInputs {
+            growth_rate: Field::PerCell(&alpha),
+            max_area: Field::PerCell(&amax),
+            ..CellInputs::defaults(0.0, 0.0)
+        };
+        let e = m.step(t, &inputs, DT, k as f64 * DT, &g.streams);
+        // Daughter 1 keeps the mother's draws; daughter 2 draws its own.
+        for &(_, q) in &e.divisions {
+            g.draw(t, q);
+        }
+        if (k + 1) % frame == 0 {
+            counts.push(t.cell_count());
+        }
+    }
+    counts
+}
+
+fn no_vertex_inside_another_cell(t: &Tissue) -> Result<(), String> {
+    let bbox: Vec<(f64, f64, f64, f64)> = (0..t.cell_count())
+        .map(|p| {
+            let r = t.range(p);
+            let xs = &t.x[r.clone()];
+            let ys = &t.y[r];
+            (
+                xs.iter().cloned().fold(f64::MAX, f64::min),
+                xs.iter().cloned().fold(f64::MIN, f64::max),
+                ys.iter().cloned().fold(f64::MAX, f64::min),
+                ys.iter().cloned().fold(f64::MIN, f64::max),
+            )
+        })
+        .collect();
+    for p in 0..t.cell_count() {
+        for v in t.range(p) {
+            for q in 0..t.cell_count() {
+                let b = bbox[q];
+                if q == p || t.x[v] < b.0 || t.x[v] > b.1 || t.y[v] < b.2 || t.y[v] > b.3 {
+                    continue;
+                }
+                let r = t.range(q);
+                if point_in_polygon(&t.x[r.clone()], &t.y[r], t.x[v], t.y[v]) {
+                    return Err(format!("vertex {v} of cell {p} lies inside cell {q}"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn growth_from_one_cell_to_t_10() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/single_cell.off");
+    let (off, _) = off::read_off(&path).unwrap();
+    let mut t = Tissue::from_off(&off);
+    let walls = Walls {
+        x0: -15.0,
+        x1: 15.0,
+        y0: -15.0,
+        y1: 15.0,
+    };
+    let counts = grow(&mut t, 100_000, 1000, Some(walls));
+    let text: String = counts
+        .iter()
+        .enumerate()
+        .map(|(f, c)| format!("t={:.1} cells={c}\n", f as f64 * 0.1))
+        .collect();
+    insta::assert_snapshot!("growth_cell_count", text);
+    // Without chemistry no cell differentiates, so all keep growing (the default scene stops
+    // at about 60 because cells far from the founder stop growing after t = 5).
+    let area: f64 = (0..t.cell_count()).map(|p| t.area(p)).sum();
+    let target: f64 = t.target_area.iter().sum();
+    eprintln!("cells {} area {area} target {target}", t.cell_count());
+    assert!(
+        area > 0.8 * target && area <= target,
+        "total area {area} vs target {target}"
+    );
+    assert!(counts.windows(2).all(|w| w[1] >= w[0]), "no cell is lost");
+    no_vertex_inside_another_cell(&t).unwrap();
+    for p in 0..t.cell_count() {
+        assert!(t.area(p) > 0.0, "every cell stays counter-clockwise");
+    }
+}
+
+#[test]
+fn bitwise_identical_at_one_and_two_threads() {
+    let sheet = || {
+        let mut t = Tissue::hexagonal(20, 25, 0.6, 0.0, 0.0, 0.01, 0.2);
+        // Unequal targets so that cells push and slide.
+        for p in 0..t.cell_count() {
+            t.target_area[p] *= 1.0 + 0.2 * ((p * 7919) % 13) as f64 / 13.0;
+        }
+        t
+    };
+    let run_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut t = sheet();
+            assert_eq!(t.cell_count(), 500);
+            let mut m = Mechanics::new(MechParams::default(), None);
+            let inputs = CellInputs::defaults(0.5, 1e9);
+            let s = Streams::new(3);
+            for k in 0..2000 {
+                m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
+            }
+            t
+        })
+    };
+    let one = run_with(1);
+    let two = run_with(2);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(one.offsets, two.offsets);
+    assert_eq!(bits(&one.x), bits(&two.x));
+    assert_eq!(bits(&one.y), bits(&two.y));
+    assert_eq!(bits(&one.vx), bits(&two.vx));
+    assert!(one.max_speed() > 0.0, "the sheet moved");
+}
