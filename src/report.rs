@@ -4,6 +4,7 @@
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::*;
 use crate::jit::interp;
+use crate::lang::check::{plural, short};
 use std::fmt::Write;
 
 /// One species' explicit-scheme numbers.
@@ -269,8 +270,12 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
     let t = &ir.time;
     let _ = writeln!(
         o,
-        "time       dt = {}, end = {}: {} steps, {} frames (every {} steps)",
-        t.dt, t.end, t.steps, t.frames, t.every
+        "time       dt = {}, end = {}: {}, {} (every {})",
+        t.dt,
+        short(t.end),
+        plural(t.steps, "step"),
+        plural(t.frames, "frame"),
+        plural(t.every, "step")
     );
     let d = &ir.domain;
     let spacing = if d.dx == d.dy {
@@ -300,10 +305,14 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
             path.display(),
             if *cells == 1 { "" } else { "s" }
         ),
-        Tissue::Circle { radius, vertices } => {
+        Tissue::Circle {
+            radius, vertices, ..
+        } => {
             format!("circle of radius {radius}, {vertices} vertices")
         }
-        Tissue::Hexagonal { rows, cols, size } => format!(
+        Tissue::Hexagonal {
+            rows, cols, size, ..
+        } => format!(
             "hexagonal sheet {rows} x {cols} of size {size}: {} cells",
             rows * cols
         ),

@@ -12,12 +12,19 @@ use std::process::Command;
 
 const DIR: &str = "tests/bad_models";
 
-/// `--set` values that a bad model is checked with: the mistake is on the command line.
+/// `--set` values that a bad model is checked with.
 fn overrides(name: &str) -> Vec<(String, f64)> {
     match name {
         "unknown_set_name" => vec![("TT".into(), 2.0)],
+        "set_param_with_bad_definition" => vec![("T".into(), 2.0)],
         _ => Vec::new(),
     }
+}
+
+/// Whether the mistake is on the command line (an unknown `--set` name), with no place in
+/// the file.
+fn on_command_line(name: &str) -> bool {
+    name == "unknown_set_name"
 }
 
 /// The display path of a bad model, stable whatever the machine (relative to the crate root,
@@ -55,7 +62,7 @@ fn bad_model(name: &str) {
         "{name}: has errors but was lowered to an IR"
     );
     // A command-line mistake has no place in the file; every other error points into it.
-    if overrides(name).is_empty() {
+    if !on_command_line(name) {
         for d in &errors {
             let Some(p) = &d.primary else {
                 panic!("{name}: error `{}` has no place in the file", d.message);
@@ -133,6 +140,9 @@ bad_models! {
     syntax_unfinished_param,
     syntax_unmatched_paren,
     syntax_list_missing_comma,
+    syntax_error_in_named_block,
+    syntax_operator_after_if,
+    syntax_if_in_trigger,
     // unknown and misspelled names
     misspelled_species,
     misspelled_species_grad,
@@ -171,6 +181,8 @@ bad_models! {
     missing_dt,
     end_and_steps,
     duplicate_event,
+    duplicate_event_with_error,
+    param_named_growth_rate,
     species_without_diffusivity_region,
     // values
     negative_diffusivity,
@@ -203,6 +215,16 @@ bad_models! {
     lognormal_cap_below_mean,
     hexagonal_missing_size,
     mutable_param_as_constant,
+    every_not_dividing,
+    frames_more_than_steps,
+    negative_diffusivity_constant,
+    log_of_zero_in_reaction,
+    sqrt_of_negative_in_rule,
+    set_param_with_bad_definition,
+    circle_outside_domain,
+    hexagonal_outside_domain,
+    zero_softening_zone,
+    normal_mean_below_min,
     // types and scopes
     vector_as_scalar,
     vector_in_reaction,
@@ -224,6 +246,8 @@ bad_models! {
     event_when_number,
     grad_of_expression,
     set_value_not_global,
+    species_as_cell_attr_in_reaction,
+    ordering_on_conditions,
     two_errors,
 }
 
@@ -284,12 +308,13 @@ fn the_binary_exits_1_on_every_bad_model() {
             stderr.contains(&format!("{} has ", display(&name))),
             "{name}: no error count in\n{stderr}"
         );
-        if overrides(&name).is_empty() {
+        if !on_command_line(&name) {
             assert!(
                 has_location(&stderr, &display(&name)),
                 "{name}: no `file:line:col` in\n{stderr}"
             );
-        } else {
+        }
+        if !overrides(&name).is_empty() {
             assert!(stderr.contains("--set"), "{name}: {stderr}");
         }
     }

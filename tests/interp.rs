@@ -51,6 +51,28 @@ fn both(expr: &str, u: f64, v: f64, w: f64) -> f64 {
         }
     };
     let folded = replace_names(expr, &[("u", lit(u)), ("v", lit(v)), ("w", lit(w))]);
+    // A constant that folds to NaN or an infinity is refused by the checker (`pm::not-finite`):
+    // then there is no folded form to compare with, and the refusal is what the user sees.
+    if !a.is_finite() || [u, v, w].iter().any(|x| !x.is_finite()) {
+        let c = check_source(&model(&folded), Path::new("t.pm"), &Options::default());
+        if let Some(ir) = c.ir {
+            let b = interp::eval(&ir.arena, ir.species[3].reaction, &|_| 0.0).f64();
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "`{expr}`: {a:?} vs folded {b:?}"
+            );
+        } else {
+            assert!(
+                c.diagnostics
+                    .iter()
+                    .filter(|d| d.is_error())
+                    .all(|d| d.code == "pm::not-finite"),
+                "{:?}",
+                c.diagnostics
+            );
+        }
+        return a;
+    }
     let b = eval(&folded, 0.0, 0.0, 0.0);
     assert!(
         a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),

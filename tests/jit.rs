@@ -212,7 +212,16 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 500, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn generated_expressions_match_the_interpreter(exprs in proptest::collection::vec(scalar(4), 20), seed in any::<u64>()) {
+    fn generated_expressions_match_the_interpreter(exprs in proptest::collection::vec(scalar(4), 24), seed in any::<u64>()) {
+        // Expressions whose constants fold to NaN or an infinity (`1e300 ^ 2`) are refused by
+        // the checker; keep the 20 first that check, so that every case compares 20.
+        let valid: Vec<String> = exprs
+            .into_iter()
+            .filter(|e| check_source(&expression_model(std::slice::from_ref(e)), Path::new("gen.pm"), &Options::default()).ir.is_some())
+            .take(20)
+            .collect();
+        prop_assume!(valid.len() == 20);
+        let exprs = valid;
         let src = expression_model(&exprs);
         let checked = check_source(&src, Path::new("gen.pm"), &Options::default());
         let ir = checked.ir.unwrap_or_else(|| panic!("generated model does not check: {:?}\n{src}", checked.diagnostics));

@@ -442,3 +442,23 @@ fn bitwise_identical_at_one_and_two_threads() {
     assert_eq!(bits(&one.vx), bits(&two.vx));
     assert!(one.max_speed() > 0.0, "the sheet moved");
 }
+
+#[test]
+fn the_final_state_round_trips_through_off() {
+    let mut t = Tissue::hexagonal(3, 3, 1.0, 0.0, 0.0, 0.01, 0.2);
+    t.phase[4] = 1;
+    let mut m = Mechanics::new(MechParams::default(), None);
+    run(&mut m, &mut t, &CellInputs::defaults(0.5, 1e9), 200);
+    let dir = std::env::temp_dir().join(format!("pm-off-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("final.off");
+    off::write_off_file(&t.to_off(), &path).unwrap();
+    let (back, warnings) = off::read_off(&path).unwrap();
+    assert!(warnings.is_empty());
+    let u = Tissue::from_off(&back);
+    assert_eq!(u.offsets, t.offsets);
+    assert_eq!(u.x, t.x);
+    assert_eq!(u.y, t.y);
+    assert_eq!(u.phase, t.phase);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,2 +1,3 @@
 pub mod off;
 pub mod vtk;
+pub mod cells;

@@ -786,9 +786,9 @@ pub fn read_off(path: &Path) -> Result<(OffTissue, Vec<OffWarning>), OffError> {
             format!("cannot read tissue file {shown}: {}", io_reason(&e)),
         );
         match e.kind() {
-            io::ErrorKind::NotFound => err.with_help(
-                "check the file name; relative paths are resolved from the current directory",
-            ),
+            io::ErrorKind::NotFound => {
+                err.with_help("check the file name and the folder it is looked for in")
+            }
             io::ErrorKind::PermissionDenied => err.with_help("check the file's permissions"),
             io::ErrorKind::IsADirectory => {
                 err.with_help("the path names a folder, not a .off file")
@@ -1425,7 +1425,11 @@ mod tests {
             err.message,
             "cannot read tissue file /nonexistent/dir/tissue.off: No such file or directory"
         );
-        assert!(err.help.is_some());
+        // The reader does not know which folder a caller resolved the path against, so its
+        // help names none (the model checker names the model's folder).
+        let help = err.help.unwrap();
+        assert!(!help.contains("current directory"), "{help}");
+        assert!(help.contains("folder"), "{help}");
     }
 
     fn temp_dir(tag: &str) -> std::path::PathBuf {

@@ -123,11 +123,22 @@ pub fn dump(ir: &ModelIr) -> String {
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default()
         ),
-        Tissue::Circle { radius, vertices } => {
-            format!("circle radius={radius:?} vertices={vertices}")
+        Tissue::Circle {
+            radius,
+            vertices,
+            x,
+            y,
+        } => {
+            format!("circle radius={radius:?} vertices={vertices} centre=({x:?}, {y:?})")
         }
-        Tissue::Hexagonal { rows, cols, size } => {
-            format!("hexagonal rows={rows} cols={cols} size={size:?}")
+        Tissue::Hexagonal {
+            rows,
+            cols,
+            size,
+            x,
+            y,
+        } => {
+            format!("hexagonal rows={rows} cols={cols} size={size:?} centre=({x:?}, {y:?})")
         }
     };
     let _ = writeln!(o, "tissue {tissue}");
@@ -233,14 +244,16 @@ pub fn dump(ir: &ModelIr) -> String {
     let n = &ir.numerics;
     let _ = writeln!(
         o,
-        "numerics diffusion={:?} form={:?} advection={:?} reaction={:?} chemistry_dt={:?} substep={} velocity_outside={:?}",
+        "numerics diffusion={:?} form={:?} advection={:?} reaction={:?} chemistry_dt={:?} substep={} velocity_outside={:?} idw_radius={}",
         n.diffusion,
         n.diffusion_form,
         n.advection,
         n.reaction,
         n.chemistry_dt,
         n.substep,
-        n.velocity_outside
+        n.velocity_outside,
+        n.idw_radius
+            .map_or_else(|| "default".to_string(), |r| format!("{r:?}"))
     );
     for e in &ir.events {
         match &e.trigger {

@@ -51,14 +51,21 @@ pub enum Tissue {
         cells: usize,
         vertices: usize,
     },
+    /// One circular cell centred on (x, y).
     Circle {
         radius: f64,
         vertices: usize,
+        x: f64,
+        y: f64,
     },
+    /// A sheet of rows x cols pointy-top hexagons of circumradius `size`, every other row
+    /// shifted by half a cell, centred on (x, y).
     Hexagonal {
         rows: usize,
         cols: usize,
         size: f64,
+        x: f64,
+        y: f64,
     },
 }
 

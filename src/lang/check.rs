@@ -158,6 +158,37 @@ impl Val {
     }
 }
 
+/// The mechanics settings that must be positive, not just zero or more, and why.
+const MECHANICS_POSITIVE: &[(&str, &str)] = &[
+    (
+        "shape_factor",
+        "the contractility's target perimeter divides by sqrt(4 pi A0 / C)",
+    ),
+    (
+        "edge_thickness",
+        "edges repel within this distance, so with 0 cells pass through each other",
+    ),
+    (
+        "softening_zone",
+        "the adhesion's softening force divides by it (kh sh / ss)",
+    ),
+    (
+        "max_edge_length",
+        "remeshing splits every edge longer than this",
+    ),
+    (
+        "min_edge_length",
+        "remeshing merges edges shorter than this, which keeps an edge from shrinking to zero length, where line tension and contractility divide by the length",
+    ),
+];
+
+/// The attributes every model has, which a `cells` line may redefine (in this order first
+/// among the model's cell attributes).
+const DEFAULT_CELL_ATTRS: &[&str] = &["growth_rate", "max_area"];
+
+/// The name of the one cell type of a model without `cell types`.
+pub const DEFAULT_CELL_TYPE: &str = "default";
+
 /// The per-cell attributes every cell has, besides those of the `cells` block.
 const BUILTIN_CELL_ATTRS: &[&str] = &[
     "area",
@@ -220,6 +251,11 @@ struct Checker<'a> {
     kinetic_uniform: Vec<Option<f64>>,
     cell_types: Vec<String>,
     cell_attr_names: Vec<String>,
+    /// How many lowered subexpressions have folded to a constant that is not finite: a value
+    /// built from one that is already counted is not reported again.
+    nonfinite: usize,
+    /// Above 0 while lowering a part that a constant condition leaves unused.
+    dead: usize,
 }
 
 fn err(code: &'static str, msg: impl Into<String>) -> Diagnostic {
@@ -276,10 +312,57 @@ fn nice_spacing(width: f64, h: f64) -> (f64, u64) {
     (width / n as f64, n)
 }
 
-/// A number as a person would write it: at most 10 significant digits, so that
-/// 1000.2500000000001 shows as 1000.25.
-fn short(x: f64) -> String {
-    digits(x, 10)
+/// A number as a person would write it: the fewest significant digits that give it back to
+/// within rounding noise (a relative 1e-12), so that 1000.2500000000001 shows as 1000.25 and
+/// 3 x 0.3 as 0.9.
+pub fn short(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    for d in 1..17 {
+        let r: f64 = format!("{x:.*e}", d - 1).parse().unwrap_or(x);
+        if (r - x).abs() <= 1e-12 * x.abs() {
+            return format!("{r}");
+        }
+    }
+    format!("{x}")
+}
+
+/// An optional centre coordinate of a generated tissue (an argument not given is NaN): 0 by
+/// default.
+fn centre(v: f64) -> f64 {
+    if v.is_nan() { 0.0 } else { v }
+}
+
+/// The divisor of `n` nearest to `d` (the smaller on a tie), searched a bounded distance
+/// either side; `n` itself when `d` exceeds it, 1 when nothing is near.
+fn nearest_divisor(n: u64, d: u64) -> u64 {
+    if d >= n {
+        return n.max(1);
+    }
+    for k in 0..=100_000u64 {
+        if let Some(lo) = d
+            .checked_sub(k)
+            .filter(|&lo| lo >= 1 && n.is_multiple_of(lo))
+        {
+            return lo;
+        }
+        let hi = d + k;
+        if hi <= n && n.is_multiple_of(hi) {
+            return hi;
+        }
+    }
+    1
+}
+
+/// `n` and the noun, in the singular for 1: "1 frame", "3 frames".
+pub fn plural(n: impl std::fmt::Display, noun: &str) -> String {
+    let text = n.to_string();
+    if text == "1" {
+        format!("1 {noun}")
+    } else {
+        format!("{text} {noun}s")
+    }
 }
 
 /// `x` rounded to `d` significant digits.
@@ -310,6 +393,8 @@ impl<'a> Checker<'a> {
             kinetic_uniform: Vec::new(),
             cell_types: Vec::new(),
             cell_attr_names: Vec::new(),
+            nonfinite: 0,
+            dead: 0,
         }
     }
 
@@ -329,6 +414,23 @@ impl<'a> Checker<'a> {
     // ---- declarations -------------------------------------------------------------------
 
     fn declare(&mut self, id: &Ident, kind: NameKind) -> bool {
+        // The built-in attributes that a `cells` line may redefine are cell attributes of
+        // every model: they clash like the model's own.
+        if DEFAULT_CELL_ATTRS.contains(&id.name.as_str()) && !matches!(kind, NameKind::CellAttr(_))
+        {
+            self.report(
+                err(
+                    "pm::reserved-name",
+                    format!(
+                        "`{}` is a built-in cell attribute and cannot be declared",
+                        id.name
+                    ),
+                )
+                .at(id.span, format!("every cell has `cell.{}`", id.name))
+                .help("choose another name"),
+            );
+            return false;
+        }
         if RESERVED.contains(&id.name.as_str()) || FUNCTIONS.contains(&id.name.as_str()) {
             self.report(
                 err(
@@ -450,8 +552,9 @@ impl<'a> Checker<'a> {
                 }
             }
         }
-        if self.cell_types.is_empty() {
-            self.cell_types.push("cell".into());
+        let implicit_type = self.cell_types.is_empty();
+        if implicit_type {
+            self.cell_types.push(DEFAULT_CELL_TYPE.into());
         }
         let mutable = self.mutable_params(m);
         for item in &m.items {
@@ -467,7 +570,7 @@ impl<'a> Checker<'a> {
                 }
             }
         }
-        self.cell_attr_names = vec!["growth_rate".into(), "max_area".into()];
+        self.cell_attr_names = DEFAULT_CELL_ATTRS.iter().map(|s| s.to_string()).collect();
         let mut cell_attrs = vec![
             CellAttrDef {
                 name: "growth_rate".into(),
@@ -556,6 +659,14 @@ impl<'a> Checker<'a> {
                 _ => {}
             }
         }
+        // The implicit type can be named (`cell.type == default`), unless the model declares
+        // `default` itself.
+        if implicit_type && !self.names.contains_key(DEFAULT_CELL_TYPE) {
+            self.names.insert(
+                DEFAULT_CELL_TYPE.into(),
+                (NameKind::CellType(0), Span::default()),
+            );
+        }
 
         // Params, in order, with `--set` overrides.
         self.check_overrides();
@@ -567,21 +678,32 @@ impl<'a> Checker<'a> {
                 if self.params[i].span != name.span {
                     continue; // a duplicate, already reported
                 }
-                let v = match self
+                // The definition is checked even when `--set` replaces its value: a mistake
+                // in it is still a mistake in the model.
+                self.params_ready = i;
+                let before = self.diags.len();
+                let defined = self
+                    .const_expr(value, &format!("the param `{}`", name.name))
+                    .unwrap_or(f64::NAN);
+                let set = self
                     .opts
                     .overrides
                     .iter()
                     .rev()
-                    .find(|(n, _)| *n == name.name)
-                {
-                    Some(&(_, v)) => v,
-                    None => {
-                        self.params_ready = i;
-                        self.const_expr(value, &format!("the param `{}`", name.name))
-                            .unwrap_or(f64::NAN)
+                    .find(|(n, _)| *n == name.name);
+                if let Some((n, v)) = set {
+                    for d in &mut self.diags[before..] {
+                        if d.is_error() {
+                            d.secondary.push(diagnostics::Label {
+                                span: name.span,
+                                text: format!(
+                                    "`--set {n}={v}` replaces its value, but its definition must still be valid"
+                                ),
+                            });
+                        }
                     }
-                };
-                self.params[i].value = v;
+                }
+                self.params[i].value = set.map_or(defined, |&(_, v)| v);
                 self.params_ready = i + 1;
             }
         }
@@ -878,10 +1000,10 @@ impl<'a> Checker<'a> {
                         err(
                             "pm::out-of-range",
                             format!(
-                                "the end time {} is not a whole number of time steps dt = {}: it is {} steps",
+                                "the end time {} is not a whole number of time steps dt = {}: it is {}",
                                 short(e),
                                 short(dt),
-                                digits(n, 8)
+                                plural(digits(n, 8), "step")
                             ),
                         )
                         .at(span, "not a multiple of dt")
@@ -939,7 +1061,12 @@ impl<'a> Checker<'a> {
                     self.report(
                         err(
                             "pm::conflict",
-                            format!("{f} frames every {e} steps do not make the {steps} steps of the run"),
+                            format!(
+                                "{} every {} do not make the {} of the run",
+                                plural(f, "frame"),
+                                plural(e, "step"),
+                                plural(steps, "step")
+                            ),
                         )
                         .at(fspan, "frames")
                         .also(espan, "every")
@@ -954,7 +1081,10 @@ impl<'a> Checker<'a> {
                     self.report(
                         err(
                             "pm::conflict",
-                            format!("{steps} steps cannot be split into {f} equal frames"),
+                            format!(
+                                "{} cannot be split into {f} equal frames",
+                                plural(steps, "step")
+                            ),
                         )
                         .at(span, "frames")
                         .help("choose a number of frames that divides the number of steps"),
@@ -963,7 +1093,33 @@ impl<'a> Checker<'a> {
                 }
                 (f, steps / f)
             }
-            (None, Some((e, _))) => (steps.div_ceil(e), e),
+            (None, Some((e, span))) => {
+                if !steps.is_multiple_of(e) {
+                    // The divisor of `steps` nearest to `e` (below it first), for the hint.
+                    let near = nearest_divisor(steps, e);
+                    let why = if e > steps {
+                        format!(
+                            "`every = {e}` is more than the {} of the run",
+                            plural(steps, "step")
+                        )
+                    } else {
+                        format!(
+                            "`every = {e}` does not divide the {} of the run",
+                            plural(steps, "step")
+                        )
+                    };
+                    self.report(
+                        err("pm::conflict", why)
+                            .at(span, "steps between frames")
+                            .help(format!(
+                                "choose a number of steps between frames that divides the number of steps, e.g. `every = {near}` ({}), or give `time.frames` instead",
+                                plural(steps / near, "frame")
+                            )),
+                    );
+                    return None;
+                }
+                (steps / e, e)
+            }
             (None, None) => {
                 let f = if steps % 100 == 0 { 100 } else { 1 };
                 (f, steps / f)
@@ -1102,20 +1258,26 @@ impl<'a> Checker<'a> {
                 } else {
                     ""
                 };
+                let (is, it) = if axis.contains(" and ") {
+                    ("are", "each is")
+                } else {
+                    ("is", "it is")
+                };
                 cx.report(
                     err(
                         "pm::out-of-range",
                         format!(
-                            "the domain's {axis} {} is not a whole number of grid spacings {name} = {}{shared}: it is {} spacings",
+                            "the domain's {axis} {} {is} not a whole number of grid spacings {name} = {}{shared}: {it} {}",
                             short(w),
                             short(h),
-                            digits(n, 6)
+                            plural(digits(n, 6), "spacing")
                         ),
                     )
                     .at(span, "does not divide the domain")
                     .help(format!(
-                        "use e.g. `{name} = {}` ({cells} spacings), or change the domain",
-                        short(good)
+                        "use e.g. `{name} = {}` ({}), or change the domain",
+                        short(good),
+                        plural(cells, "spacing")
                     )),
                 );
                 return None;
@@ -1124,9 +1286,11 @@ impl<'a> Checker<'a> {
         };
         let dx_span = s.get("dx").map(|s| s.value.span).unwrap_or(item.head);
         let dy_span = s.get("dy").map(|s| s.value.span).unwrap_or(dx_span);
-        let nx = count(self, x, dx, "width", "dx", dx_span);
-        // Without `dy`, a width and a height that dx fails alike are one mistake.
+        // Without `dy`, a width and a height that dx fails alike are one mistake, reported once
+        // for both.
         let same = !dy_given && ((x.1 - x.0) - (y.1 - y.0)).abs() <= 1e-12 * (x.1 - x.0).abs();
+        let x_axis = if same { "width and height" } else { "width" };
+        let nx = count(self, x, dx, x_axis, "dx", dx_span);
         let ny = if nx.is_none() && same {
             None
         } else {
@@ -1223,11 +1387,11 @@ impl<'a> Checker<'a> {
                         })
                     }
                     Err(e) if e.line == 0 => {
-                        // The file cannot be read at all: say so in the model's terms (the
-                        // reader's own help speaks of the current directory, which is not
-                        // where the path is looked up).
+                        // The file cannot be read at all: say so in the model's terms, with
+                        // the folder the path was resolved against (the reader knows only the
+                        // path it was given).
                         let folder = if base.as_os_str().is_empty() {
-                            "the current folder".to_string()
+                            "(the current folder)".to_string()
                         } else {
                             format!("`{}`", base.display())
                         };
@@ -1266,7 +1430,7 @@ impl<'a> Checker<'a> {
                 let gens = ["circle", "hexagonal"];
                 match call.name.name.as_str() {
                     "circle" => {
-                        let a = self.const_args(call, &["radius", "vertices"], 2)?;
+                        let a = self.const_args(call, &["radius", "vertices", "x", "y"], 2)?;
                         let radius = self.positive(
                             Some(a[0]),
                             "the circle's radius",
@@ -1282,13 +1446,21 @@ impl<'a> Checker<'a> {
                             );
                             return None;
                         }
+                        let (x, y) = (centre(a[2].0), centre(a[3].0));
+                        // The vertices lie on the circle: its bounding box is the centre
+                        // plus or minus the radius.
+                        let extent = [x - radius, x + radius, y - radius, y + radius];
+                        let what = format!("the circle of radius {}", short(radius));
+                        self.generated_inside(domain, extent, &what, (x, y), call.span)?;
                         Some(Tissue::Circle {
                             radius,
                             vertices: n as usize,
+                            x,
+                            y,
                         })
                     }
                     "hexagonal" => {
-                        let a = self.const_args(call, &["rows", "cols", "size"], 3)?;
+                        let a = self.const_args(call, &["rows", "cols", "size", "x", "y"], 3)?;
                         let rows = self.whole(Some(a[0]), "`rows`");
                         let cols = self.whole(Some(a[1]), "`cols`");
                         let size = self.positive(
@@ -1296,10 +1468,29 @@ impl<'a> Checker<'a> {
                             "the cell size",
                             "the size is the hexagon's circumradius, e.g. `size: 1`",
                         );
+                        let (rows, cols, size) = (rows? as usize, cols? as usize, size?);
+                        let (x, y) = (centre(a[3].0), centre(a[4].0));
+                        // Pointy-top hexagons of circumradius s are sqrt(3) s wide and 2 s
+                        // tall; a row holds `cols` of them side by side (centres sqrt(3) s
+                        // apart), rows are 1.5 s apart, and every other row is shifted by half
+                        // a cell (sqrt(3) s / 2). Centred on (x, y), the sheet spans
+                        //   x +- (cols + 1/2) sqrt(3) s / 2   (with the half-cell shift; for
+                        //                                      one row this bounds it),
+                        //   y +- (3 rows + 1) s / 4           (= (rows - 1) 1.5 s / 2 + s).
+                        let hw = (cols as f64 + 0.5) * 3f64.sqrt() * size / 2.0;
+                        let hh = (3.0 * rows as f64 + 1.0) * size / 4.0;
+                        let extent = [x - hw, x + hw, y - hh, y + hh];
+                        let what = format!(
+                            "the hexagonal sheet of {rows} x {cols} cells of size {}",
+                            short(size)
+                        );
+                        self.generated_inside(domain, extent, &what, (x, y), call.span)?;
                         Some(Tissue::Hexagonal {
-                            rows: rows? as usize,
-                            cols: cols? as usize,
-                            size: size?,
+                            rows,
+                            cols,
+                            size,
+                            x,
+                            y,
                         })
                     }
                     other => {
@@ -1319,6 +1510,56 @@ impl<'a> Checker<'a> {
                 }
             }
         }
+    }
+
+    /// Whether a generated tissue's bounding box `[x0, x1, y0, y1]` lies in the domain (its
+    /// edges included, as for a loaded tissue); reports it if not.
+    fn generated_inside(
+        &mut self,
+        domain: Option<&Domain>,
+        [x0, x1, y0, y1]: [f64; 4],
+        what: &str,
+        (cx, cy): (f64, f64),
+        span: Span,
+    ) -> Option<()> {
+        let Some(d) = domain else {
+            return Some(());
+        };
+        let tol = 1e-9 * (d.x1 - d.x0).max(d.y1 - d.y0);
+        if x0 >= d.x0 - tol && x1 <= d.x1 + tol && y0 >= d.y0 - tol && y1 <= d.y1 + tol {
+            return Some(());
+        }
+        let fits = x1 - x0 <= d.x1 - d.x0 && y1 - y0 <= d.y1 - d.y0;
+        let help = if fits {
+            format!(
+                "move it with the centre arguments `x:` and `y:` (e.g. `x: {}, y: {}`, the middle of the domain), make it smaller, or enlarge the domain",
+                short((d.x0 + d.x1) / 2.0),
+                short((d.y0 + d.y1) / 2.0)
+            )
+        } else {
+            "make it smaller or enlarge the domain: it is larger than the domain".to_string()
+        };
+        self.report(
+            err(
+                "pm::tissue-outside",
+                format!(
+                    "{what} centred at ({}, {}) reaches outside the domain: it spans {} .. {} x {} .. {}, and the domain is {} .. {} x {} .. {}",
+                    short(cx),
+                    short(cy),
+                    digits(x0, 4),
+                    digits(x1, 4),
+                    digits(y0, 4),
+                    digits(y1, 4),
+                    short(d.x0),
+                    short(d.x1),
+                    short(d.y0),
+                    short(d.y1)
+                ),
+            )
+            .at(span, "this tissue")
+            .help(help),
+        );
+        None
     }
 
     /// Constant arguments by name or position; all `n` are required.
@@ -1469,11 +1710,30 @@ impl<'a> Checker<'a> {
             }
             seen.insert(names[idx], s.key.span);
             if let Some(v) = self.const_expr(&s.value, &format!("`{}`", s.key.name)) {
-                if v < 0.0 || !v.is_finite() {
+                let why_positive = MECHANICS_POSITIVE
+                    .iter()
+                    .find(|p| p.0 == names[idx])
+                    .map(|p| p.1);
+                if let Some(why) = why_positive.filter(|_| v <= 0.0) {
                     self.report(
                         err(
                             "pm::out-of-range",
-                            format!("`{}` must be zero or positive, but it is {v}", s.key.name),
+                            format!("`{}` must be positive, but it is {}", s.key.name, short(v)),
+                        )
+                        .at(s.value.span, "not positive")
+                        .help(format!("{why}; the default is {}", MECHANICS[idx].1)),
+                    );
+                    continue;
+                }
+                if v < 0.0 {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!(
+                                "`{}` must be zero or positive, but it is {}",
+                                s.key.name,
+                                short(v)
+                            ),
                         )
                         .at(s.value.span, "negative")
                         .help(format!("the default is {}", MECHANICS[idx].1)),
@@ -1498,7 +1758,7 @@ impl<'a> Checker<'a> {
                 .1 = kr;
         }
         let get = |n: &str| values.iter().find(|v| v.0 == n).unwrap().1;
-        if get("min_edge_length") * 2.0 > get("max_edge_length") {
+        if get("min_edge_length") * 2.0 > get("max_edge_length") && get("max_edge_length") > 0.0 {
             let span = seen
                 .get("min_edge_length")
                 .or(seen.get("max_edge_length"))
@@ -1509,16 +1769,12 @@ impl<'a> Checker<'a> {
                     "pm::out-of-range",
                     format!(
                         "min_edge_length {} must be at most half of max_edge_length {}: remeshing would split and merge the same edges",
-                        get("min_edge_length"),
-                        get("max_edge_length")
+                        short(get("min_edge_length")),
+                        short(get("max_edge_length"))
                     ),
                 )
                 .at(span, "here"),
             );
-        }
-        if get("shape_factor") == 0.0 {
-            let span = seen.get("shape_factor").copied().unwrap_or_default();
-            self.report(err("pm::out-of-range", "shape_factor must be positive").at(span, "zero"));
         }
         Mechanics { values }
     }
@@ -1868,18 +2124,50 @@ impl<'a> Checker<'a> {
                 }
                 let min = (!a[2].0.is_nan()).then_some(a[2].0);
                 let max = (!a[3].0.is_nan()).then_some(a[3].0);
-                if let (Some(lo), Some(hi)) = (min, max) {
-                    if lo >= hi || mean < lo || mean > hi {
+                match (min, max) {
+                    (Some(lo), Some(hi)) if lo >= hi || mean < lo || mean > hi => {
                         bad(
                             self,
                             call.span,
                             format!(
-                                "the bounds {lo} .. {hi} must be increasing and contain the mean {mean}"
+                                "the bounds {} .. {} must be increasing and contain the mean {}",
+                                short(lo),
+                                short(hi),
+                                short(mean)
                             ),
                             "widen the bounds",
                         );
                         return None;
                     }
+                    // One bound: draws beyond it are redrawn, so the mean must be on the kept
+                    // side (or most draws, possibly all, would be rejected).
+                    (Some(lo), None) if mean < lo => {
+                        bad(
+                            self,
+                            a[2].1,
+                            format!(
+                                "the lower bound min = {} is above the mean {}: most draws would be rejected",
+                                short(lo),
+                                short(mean)
+                            ),
+                            "use a lower bound at or below the mean",
+                        );
+                        return None;
+                    }
+                    (None, Some(hi)) if mean > hi => {
+                        bad(
+                            self,
+                            a[3].1,
+                            format!(
+                                "the upper bound max = {} is below the mean {}: most draws would be rejected",
+                                short(hi),
+                                short(mean)
+                            ),
+                            "use an upper bound at or above the mean",
+                        );
+                        return None;
+                    }
+                    _ => {}
                 }
                 if diffusivity && min.is_none_or(|m| m < 0.0) {
                     bad(
@@ -1922,6 +2210,18 @@ impl<'a> Checker<'a> {
             }
             "constant" => {
                 let a = self.const_args(call, &["value"], 1)?;
+                if diffusivity && a[0].0 < 0.0 {
+                    bad(
+                        self,
+                        a[0].1,
+                        format!(
+                            "a diffusivity cannot be negative, but this is {}",
+                            short(a[0].0)
+                        ),
+                        "a diffusivity is zero or positive",
+                    );
+                    return None;
+                }
                 Some(Distribution::Constant(a[0].0))
             }
             other => {
@@ -2384,46 +2684,62 @@ impl<'a> Checker<'a> {
             else {
                 continue;
             };
-            if let Some(first) = names.get(&name.name) {
-                let first = *first;
+            // A second event of the same name is reported, and still checked, so that the
+            // mistakes inside it show too.
+            let duplicate = names.get(&name.name).copied();
+            if let Some(first) = duplicate {
                 self.report(
                     err(
                         "pm::duplicate-name",
                         format!("two events are called `{}`", name.name),
                     )
                     .at(name.span, "again here")
-                    .also(first, "first here"),
+                    .also(first, "first here")
+                    .help("give each event its own name"),
                 );
-                continue;
+            } else {
+                names.insert(name.name.clone(), name.span);
             }
-            names.insert(name.name.clone(), name.span);
+            // A wrong trigger is reported; the actions are checked all the same.
             let trigger = match trigger {
-                ast::Trigger::At(e) => {
-                    let Some(at) = self.const_expr(e, "an event time") else {
-                        continue;
-                    };
-                    if at < 0.0 {
+                ast::Trigger::At(e) => match self.const_expr(e, "an event time") {
+                    None => None,
+                    Some(at) if at < 0.0 => {
                         self.report(
                             err(
                                 "pm::out-of-range",
-                                format!("event `{}` is at a negative time {at}", name.name),
+                                format!(
+                                    "event `{}` is at a negative time {}",
+                                    name.name,
+                                    short(at)
+                                ),
                             )
                             .at(e.span, "before the start")
                             .help("simulations start at t = 0"),
                         );
-                        continue;
+                        None
                     }
-                    if let Some(t) = time {
-                        if at > t.end {
-                            self.report(
-                                Diagnostic::warning("pm::never", format!("event `{}` at t = {at} is after the end of the run (t = {})", name.name, t.end))
+                    Some(at) => {
+                        if let Some(t) = time {
+                            if at > t.end {
+                                self.report(
+                                    Diagnostic::warning(
+                                        "pm::never",
+                                        format!(
+                                            "event `{}` at t = {} is after the end of the run (t = {})",
+                                            name.name,
+                                            short(at),
+                                            short(t.end)
+                                        ),
+                                    )
                                     .at(e.span, "never reached"),
-                            );
+                                );
+                            }
                         }
+                        Some(Trigger::At(at))
                     }
-                    Trigger::At(at)
-                }
-                ast::Trigger::When(e) => Trigger::When(self.condition(e, Scope::Global)),
+                },
+                ast::Trigger::When(e) => Some(Trigger::When(self.condition(e, Scope::Global))),
             };
             let mut acts = Vec::new();
             for a in actions {
@@ -2459,12 +2775,14 @@ impl<'a> Checker<'a> {
                     }
                 }
             }
-            out.push(Event {
-                name: name.name.clone(),
-                trigger,
-                actions: acts,
-                span: item.span,
-            });
+            if let (None, Some(trigger)) = (duplicate, trigger) {
+                out.push(Event {
+                    name: name.name.clone(),
+                    trigger,
+                    actions: acts,
+                    span: item.span,
+                });
+            }
         }
         out
     }
@@ -2514,6 +2832,8 @@ impl<'a> Checker<'a> {
         }
         match self.arena.as_const(h) {
             Some(v) if v.is_finite() => Some(v),
+            // Reported where it arose, or made of a param whose definition failed.
+            Some(_) if self.diags.iter().any(Diagnostic::is_error) => None,
             Some(v) => {
                 self.report(
                     err("pm::not-finite", format!("{what} evaluates to {v}"))
@@ -2849,13 +3169,30 @@ impl<'a> Checker<'a> {
                         CellRef::B => "b",
                     };
                     let mut help = suggest(f, &cands, "the cell attributes are");
-                    if who == CellRef::This
-                        && (self.species_names.iter().any(|n| n == f)
-                            || self.kinetic_names.iter().any(|n| n == f))
-                    {
-                        help = Some(format!(
-                            "in a cell rule, write `{f}` alone: it is the cell's own value"
-                        ));
+                    let species = self.species_names.iter().any(|n| n == f);
+                    let kinetic = self.kinetic_names.iter().any(|n| n == f);
+                    if who == CellRef::This && (species || kinetic) {
+                        // Where `f` alone is available, say what it is there.
+                        let what = if species {
+                            "species"
+                        } else {
+                            "kinetic coefficient"
+                        };
+                        help = Some(match scope {
+                            Scope::Cell => format!(
+                                "`{f}` is a {what}: in a cell rule, write `{f}` alone, it is the cell's own value"
+                            ),
+                            Scope::Node if species => format!(
+                                "`{f}` is a species: in a reaction, `{f}` alone is its concentration at the grid node"
+                            ),
+                            Scope::Node => format!(
+                                "`{f}` is a kinetic coefficient: in a reaction, `{f}` alone is its value at the grid node (the value of the cell there, or `outside`)"
+                            ),
+                            _ => format!(
+                                "`{f}` is a {what}, not a cell attribute, and {} cannot read it",
+                                scope.describe()
+                            ),
+                        });
                     }
                     self.report(
                         err("pm::unknown-name", format!("cells have no attribute `{f}`"))
@@ -2866,12 +3203,71 @@ impl<'a> Checker<'a> {
                 }
             }
         };
-        // Species and gradients of a parent cell are not defined at grid nodes.
-        let _ = scope;
         v
     }
 
+    /// Lowers an expression, and reports a constant that folding made infinite or NaN from
+    /// finite values, at the innermost operation the model wrote that did it (`log(0)`), once.
     fn lower(&mut self, e: &Expr, scope: Scope) -> Val {
+        let seen = self.nonfinite;
+        let v = self.lower_node(e, scope);
+        let value = |cx: &Self, h: Handle| cx.arena.as_const(h).filter(|x| !x.is_finite());
+        let bad = match v {
+            Val::F(h) => value(self, h),
+            Val::V(x, y) => value(self, x).or_else(|| value(self, y)),
+            _ => None,
+        };
+        let Some(x) = bad else {
+            return v;
+        };
+        self.nonfinite += 1;
+        let operation = matches!(
+            e.kind,
+            ExprKind::Unary(..) | ExprKind::Binary(..) | ExprKind::Call(_)
+        );
+        if !operation || seen != self.nonfinite - 1 || self.dead > 0 {
+            // A name whose value failed (already reported), a value made of one that is
+            // reported inside, or a branch that a constant condition leaves unused.
+            return v;
+        }
+        let text = self.text(e.span);
+        let shown = if text.len() <= 40 && !text.contains('\n') {
+            format!("`{text}`")
+        } else {
+            "this expression".to_string()
+        };
+        let what = if x.is_nan() {
+            "NaN (not a number)".to_string()
+        } else {
+            format!("{x}")
+        };
+        let mut help = nonfinite_help(e, x);
+        if scope != Scope::Const {
+            help.push_str(" (this part is computed before the run, from numbers and params)");
+        }
+        self.report(
+            err("pm::not-finite", format!("{shown} is {what}"))
+                .at(e.span, "not a finite number")
+                .help(help),
+        );
+        Val::Err
+    }
+
+    /// Lowers `e`; when `dead`, as a part that a constant condition leaves unused, where a
+    /// non-finite constant or a division by zero is no mistake (`if P > 0 { 1 / P } else { 0 }`).
+    fn lower_maybe_dead(&mut self, e: &Expr, scope: Scope, dead: bool) -> Val {
+        if !dead {
+            return self.lower(e, scope);
+        }
+        let seen = self.nonfinite;
+        self.dead += 1;
+        let v = self.lower(e, scope);
+        self.dead -= 1;
+        self.nonfinite = seen;
+        v
+    }
+
+    fn lower_node(&mut self, e: &Expr, scope: Scope) -> Val {
         match &e.kind {
             ExprKind::Number(v) => {
                 if !v.is_finite() {
@@ -2994,13 +3390,24 @@ impl<'a> Checker<'a> {
             }
             ExprKind::Binary(op, a, b) => {
                 let va = self.lower(a, scope);
-                let vb = self.lower(b, scope);
+                // `false && b`, `true || b`: the constant decides, and `b` does not matter.
+                let decided = match (op, va) {
+                    (ast::BinOp::And, Val::B(h)) => self.arena.as_bool(h) == Some(false),
+                    (ast::BinOp::Or, Val::B(h)) => self.arena.as_bool(h) == Some(true),
+                    _ => false,
+                };
+                let vb = self.lower_maybe_dead(b, scope, decided);
                 self.binary(*op, va, vb, a, b)
             }
             ExprKind::If(c, a, b) => {
                 let vc = self.lower(c, scope);
-                let va = self.lower(a, scope);
-                let vb = self.lower(b, scope);
+                // A constant condition leaves one branch unused.
+                let chosen = match vc {
+                    Val::B(h) => self.arena.as_bool(h),
+                    _ => None,
+                };
+                let va = self.lower_maybe_dead(a, scope, chosen == Some(false));
+                let vb = self.lower_maybe_dead(b, scope, chosen == Some(true));
                 let cond = match vc {
                     Val::B(h) => h,
                     Val::Err => return Val::Err,
@@ -3138,13 +3545,15 @@ impl<'a> Checker<'a> {
                 }
                 _ => {
                     let help = if is_v(va) || is_v(vb) {
-                        "ordering comparisons need two numbers: compare a component or the length, e.g. `norm(v) < 1`"
+                        "ordering comparisons need two numbers: compare a component or the length, e.g. `norm(v) < 1`".to_string()
                     } else if is_t(va) || is_t(vb) {
-                        "cell types have no order: compare them with `==` or `!=`"
+                        "cell types have no order: compare them with `==` or `!=`".to_string()
                     } else {
-                        "ordering comparisons need two numbers; join conditions with `&&` or `||`"
+                        format!(
+                            "`{sym}` orders two numbers, and true and false have no order (a condition counts as 1 or 0 only in arithmetic, `==` and `!=`): compare the numbers themselves, or join conditions with `&&` or `||`"
+                        )
                     };
-                    mismatch(self, !is_f(va), help)
+                    mismatch(self, !is_f(va), &help)
                 }
             },
             A::Add | A::Sub => {
@@ -3208,7 +3617,7 @@ impl<'a> Checker<'a> {
                         );
                     }
                 };
-                if self.arena.as_const(d) == Some(0.0) {
+                if self.arena.as_const(d) == Some(0.0) && self.dead == 0 {
                     let help = if matches!(b.kind, ExprKind::Number(_)) {
                         "divide by a number other than 0, or remove the division".to_string()
                     } else if let ExprKind::Name(id) = &b.kind {
@@ -3490,6 +3899,28 @@ impl<'a> Checker<'a> {
     }
 }
 
+/// Why an operation gives the non-finite `x`, and what to check.
+fn nonfinite_help(e: &Expr, x: f64) -> String {
+    match &e.kind {
+        ExprKind::Call(c) if c.name.name == "log" => {
+            "`log` of 0 is -inf and of a negative number NaN: check its argument".into()
+        }
+        ExprKind::Call(c) if c.name.name == "sqrt" => {
+            "`sqrt` of a negative number is NaN: check its argument".into()
+        }
+        ExprKind::Call(c) if c.name.name == "pow" && x.is_nan() => {
+            "a negative number to a fractional power is NaN".into()
+        }
+        ExprKind::Binary(ast::BinOp::Pow, ..) if x.is_nan() => {
+            "a negative number to a fractional power is NaN".into()
+        }
+        _ if x.is_infinite() => {
+            "the result is beyond the largest number (about 1.8e308), or a power of 0 with a negative exponent".into()
+        }
+        _ => "it has no value (as 0/0, inf - inf or 0 * inf): check the values it uses".into(),
+    }
+}
+
 fn signature(f: &str) -> String {
     match f {
         "pow" => "`pow(base, exponent)` takes two numbers".into(),
@@ -3506,4 +3937,401 @@ fn signature(f: &str) -> String {
 /// Resolved type of a handle, for callers outside the checker.
 pub fn handle_ty(arena: &Arena, h: Handle) -> Ty {
     arena.ty(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str =
+        "time { dt = 0.001; end = 1 }\ndomain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }\n";
+
+    fn check_with(body: &str, overrides: &[(&str, f64)]) -> Checked {
+        let src = format!("{HEAD}{body}\n");
+        let opts = Options {
+            overrides: overrides.iter().map(|&(n, v)| (n.to_string(), v)).collect(),
+        };
+        check_source(&src, Path::new("test.pm"), &opts)
+    }
+
+    fn check(body: &str) -> Checked {
+        check_with(body, &[])
+    }
+
+    fn messages(c: &Checked) -> String {
+        c.diagnostics
+            .iter()
+            .filter(|d| d.is_error())
+            .map(|d| {
+                format!(
+                    "{}: {} ({})",
+                    d.code,
+                    d.message,
+                    d.help.clone().unwrap_or_default()
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    fn ok(body: &str) -> ModelIr {
+        let c = check(body);
+        assert!(!c.has_errors(), "{body}\n{}", messages(&c));
+        c.ir.expect("a valid model has an IR")
+    }
+
+    fn fails(body: &str, code: &str, needle: &str) {
+        let c = check(body);
+        let text = messages(&c);
+        assert!(c.has_errors(), "{body}: accepted");
+        assert!(
+            c.diagnostics
+                .iter()
+                .any(|d| d.code == code && format!("{} {:?}", d.message, d.help).contains(needle)),
+            "{body}: no {code} with `{needle}` in\n{text}"
+        );
+    }
+
+    #[test]
+    fn the_implicit_cell_type_is_default_and_can_be_named() {
+        let ir = ok("tissue { circle(radius: 1, vertices: 20) }\n\
+                     species c { diffusivity = 1; reaction = (cell.type == default) * 2 }\n\
+                     rules { type = if cell.area > 10 { default } else { cell.type } }");
+        assert_eq!(ir.cell_types, vec!["default".to_string()]);
+        // A model's own `default` wins over the implicit type's name.
+        let ir = ok("param default = 3\nspecies c { diffusivity = 1; reaction = default }");
+        assert_eq!(ir.params[0].value, 3.0);
+        // With `cell types`, `default` is just another name.
+        ok("cell types { default, other }\nrules { type = if t > 0.5 { other } else { default } }");
+        fails(
+            "cell types { a1 }\nrules { type = default }",
+            "pm::unknown-name",
+            "default",
+        );
+    }
+
+    #[test]
+    fn builtin_cell_attributes_are_declared_names() {
+        fails("param growth_rate = 1", "pm::reserved-name", "growth_rate");
+        fails("kinetic max_area = 1", "pm::reserved-name", "max_area");
+        fails(
+            "cell types { growth_rate }",
+            "pm::reserved-name",
+            "growth_rate",
+        );
+        // Redefining them in `cells` is what `cells` is for.
+        ok("cells { growth_rate = 2; max_area ~ uniform(3, 4) }");
+    }
+
+    #[test]
+    fn an_if_may_end_an_expression_but_is_parenthesised_in_the_middle() {
+        ok("rules { growth_rate = 1 + if t > 0.5 { 1 } else { 2 } }");
+        ok("rules { growth_rate = 2 * -if t > 0.5 { 1 } else { 2 } }");
+        ok("rules { growth_rate = (if t > 0.5 { 1 } else { 2 }) * 2 }");
+        ok("rules { acceleration = vec((if t > 0.5 { vec(1, 2) } else { vec(3, 4) }).y, 0) }");
+        ok("rules { growth_rate = if t > 0.5 { 1 } else if t > 0.2 { 2 } else { 3 } }");
+        ok("event e when (if t > 0.5 { true } else { false }) { remove cells }");
+        fails(
+            "rules { growth_rate = if t > 0.5 { 1 } else { 2 } + 1 }",
+            "pm::syntax",
+            "parentheses",
+        );
+        fails(
+            "rules { growth_rate = 1 + if t > 0.5 { 1 } else { 2 } * 2 }",
+            "pm::syntax",
+            "parentheses",
+        );
+        fails(
+            "event e at if pi > 3 { 1 } else { 2 } { remove cells }",
+            "pm::syntax",
+            "time of an event",
+        );
+        fails(
+            "rules { growth_rate = if if t > 1 { true } else { false } { 1 } else { 2 } }",
+            "pm::syntax",
+            "condition of an `if`",
+        );
+    }
+
+    #[test]
+    fn a_semicolon_may_follow_every_top_level_item() {
+        let src = "model m;\nparam T = 1;\ntime { dt = 0.001; end = T };\n\
+                   domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 };\n\
+                   tissue { circle(radius: 1, vertices: 20) };\ncell types { a1, b1 };\n\
+                   cells { motility = 1 };\nkinetic k = 1;\nkinetic q { inside = 1 };\n\
+                   species c { diffusivity = 1 };\nrules { growth_rate = 1 };\n\
+                   contact { adhesion = 1 };\nmechanics { damping = 10 };\n\
+                   numerics { diffusion = lod };\nevent e at 0.5 { remove cells };\n\
+                   output { every = 100 };\n";
+        let c = check_source(src, Path::new("m.pm"), &Options::default());
+        assert!(!c.has_errors(), "{}", messages(&c));
+        let c = check_source(
+            "model m;;\ntime { dt = 1; end = 1 }",
+            Path::new("m.pm"),
+            &Options::default(),
+        );
+        assert!(c.has_errors(), "two `;` in a row are still a syntax error");
+    }
+
+    #[test]
+    fn output_every_alone_divides_the_steps() {
+        let ir = ok("output { every = 250 }");
+        assert_eq!((ir.time.frames, ir.time.every), (4, 250));
+        fails("output { every = 300 }", "pm::conflict", "every = 250");
+        fails("output { every = 2000 }", "pm::conflict", "more than");
+    }
+
+    #[test]
+    fn a_diffusivity_is_never_negative() {
+        ok("species c { diffusivity { inside ~ constant(0); outside = 0 } }");
+        for d in [
+            "diffusivity = -1",
+            "diffusivity { inside = -1; outside = 1 }",
+            "diffusivity { inside ~ constant(-1); outside = 1 }",
+            "diffusivity { inside ~ constant(value: -2 * pi); outside = 1 }",
+            "diffusivity { inside ~ uniform(-1, 1); outside = 1 }",
+            "diffusivity { inside = 1; outside = -1 }",
+        ] {
+            fails(
+                &format!("species c {{ {d} }}"),
+                "pm::out-of-range",
+                "negative",
+            );
+        }
+    }
+
+    #[test]
+    fn non_finite_constants_are_reported_where_they_arise() {
+        fails(
+            "species c { diffusivity = 1; reaction = c * log(0) }",
+            "pm::not-finite",
+            "`log(0)` is -inf",
+        );
+        fails(
+            "species c { diffusivity = 1; reaction = c * sqrt(-1) }",
+            "pm::not-finite",
+            "`sqrt(-1)` is NaN",
+        );
+        fails(
+            "species c { diffusivity = 1; initial = x * (1e308 * 10) }",
+            "pm::not-finite",
+            "is inf",
+        );
+        fails(
+            "param P = 0\nrules { growth_rate = P ^ -1 }",
+            "pm::not-finite",
+            "inf",
+        );
+        // Only once, at the innermost part: not again for what is made of it.
+        let c = check("param K = 2 * log(0) + 1");
+        let n = c.diagnostics.iter().filter(|d| d.is_error()).count();
+        assert_eq!(n, 1, "{}", messages(&c));
+        // A part that a constant condition leaves unused is no mistake.
+        ok("param P = 0\nspecies c { diffusivity = 1; reaction = if P > 0 { log(P) } else { 0 } }");
+        ok("param P = 0\nrules { growth_rate = if P != 0 { 1 / P } else { 1 } }");
+        ok("param P = 0\nevent e when P > 0 && log(P) > 1 { remove cells }");
+        // Run-time values are not folded, so `log(c)` is no mistake.
+        ok("species c { diffusivity = 1; reaction = log(c) }");
+    }
+
+    #[test]
+    fn set_still_checks_the_definition() {
+        let c = check_with("param T = foo", &[("T", 2.0)]);
+        assert!(c.has_errors());
+        assert!(
+            messages(&c).contains("unknown name `foo`"),
+            "{}",
+            messages(&c)
+        );
+        let c = check_with("param T = 1\nparam U = 2 * T", &[("T", 5.0)]);
+        assert!(!c.has_errors(), "{}", messages(&c));
+        let ir = c.ir.unwrap();
+        assert_eq!((ir.params[0].value, ir.params[1].value), (5.0, 10.0));
+    }
+
+    #[test]
+    fn generated_tissues_are_checked_against_the_domain() {
+        let ir = ok("tissue { circle(radius: 1, vertices: 20, x: 3, y: -4) }");
+        assert_eq!(
+            ir.tissue,
+            Tissue::Circle {
+                radius: 1.0,
+                vertices: 20,
+                x: 3.0,
+                y: -4.0
+            }
+        );
+        ok("tissue { circle(radius: 5, vertices: 20) }");
+        fails(
+            "tissue { circle(radius: 1, vertices: 20, y: 4.5) }",
+            "pm::tissue-outside",
+            "x: 0, y: 0",
+        );
+        fails(
+            "tissue { circle(radius: 6, vertices: 20) }",
+            "pm::tissue-outside",
+            "larger",
+        );
+        // 5 x 5 hexagons of size 1: x +- 5.5 sqrt(3) / 2 = 4.76, y +- 16 / 4 = 4.
+        let ir = ok("tissue { hexagonal(rows: 5, cols: 5, size: 1) }");
+        assert!(matches!(
+            ir.tissue,
+            Tissue::Hexagonal {
+                rows: 5,
+                cols: 5,
+                x: 0.0,
+                y: 0.0,
+                ..
+            }
+        ));
+        ok("tissue { hexagonal(rows: 2, cols: 2, size: 1, x: 2.5, y: -3) }");
+        fails(
+            "tissue { hexagonal(rows: 7, cols: 5, size: 1) }",
+            "pm::tissue-outside",
+            "sheet",
+        );
+        fails(
+            "tissue { hexagonal(rows: 2, cols: 2, size: 1, x: 4) }",
+            "pm::tissue-outside",
+            "centred at (4, 0)",
+        );
+    }
+
+    #[test]
+    fn mechanics_lengths_and_the_shape_factor_must_be_positive() {
+        for name in [
+            "edge_thickness",
+            "softening_zone",
+            "max_edge_length",
+            "min_edge_length",
+            "shape_factor",
+        ] {
+            fails(
+                &format!("mechanics {{ {name} = 0 }}"),
+                "pm::out-of-range",
+                "positive",
+            );
+        }
+        // Zero is a valid value of the others.
+        ok("mechanics { hardening_zone = 0; damping = 0; min_area = 0; adhesion = 0 }");
+        // A close typo gets a did-you-mean, although there are many settings.
+        fails(
+            "mechanics { edge_thicknes = 1 }",
+            "pm::unknown-setting",
+            "edge_thickness",
+        );
+        fails(
+            "mechanics { dampign = 1 }",
+            "pm::unknown-setting",
+            "damping",
+        );
+        // Nothing close: the 12 closest of the many settings are listed.
+        fails(
+            "mechanics { stiff = 1 }",
+            "pm::unknown-setting",
+            "12 closest",
+        );
+    }
+
+    #[test]
+    fn a_normal_with_one_bound_has_its_mean_on_the_kept_side() {
+        ok("cells { motility ~ normal(mean: 1, sd: 0.3, min: 0) }");
+        ok("cells { motility ~ normal(mean: 1, sd: 0.3, max: 1) }");
+        fails(
+            "cells { motility ~ normal(mean: 1, sd: 0.3, min: 2) }",
+            "pm::out-of-range",
+            "above the mean",
+        );
+        fails(
+            "cells { motility ~ normal(1, 0.3, max: 0.5) }",
+            "pm::out-of-range",
+            "below the mean",
+        );
+    }
+
+    #[test]
+    fn a_duplicate_event_is_checked_too() {
+        let c = check("param K = 1\nevent e at 0.1 { set K = 2 }\nevent e at -1 { set K = nope }");
+        let text = messages(&c);
+        for needle in ["two events", "negative time", "unknown name `nope`"] {
+            assert!(text.contains(needle), "no `{needle}` in\n{text}");
+        }
+    }
+
+    #[test]
+    fn hints_fit_the_scope() {
+        fails(
+            "species c1 { diffusivity = 1; reaction = cell.c1 }",
+            "pm::unknown-name",
+            "in a reaction, `c1` alone is its concentration",
+        );
+        fails(
+            "species c1 { diffusivity = 1 }\nrules { growth_rate = cell.c1 }",
+            "pm::unknown-name",
+            "in a cell rule, write `c1` alone",
+        );
+        fails(
+            "species c1 { diffusivity = 1 }\nrules { growth_rate = (c1 > 1) < (t > 1) }",
+            "pm::type-mismatch",
+            "have no order",
+        );
+    }
+
+    #[test]
+    fn spans_leave_out_trailing_comments() {
+        let src = format!(
+            "{HEAD}kinetic k {{ inside = cell.area }}   // per cell\nkinetic q = 1 /* one */\n"
+        );
+        let c = check_source(&src, Path::new("m.pm"), &Options::default());
+        assert!(!c.has_errors(), "{}", messages(&c));
+        let ir = c.ir.unwrap();
+        let text = |s: Span| &src[s.start..s.end];
+        assert_eq!(
+            text(ir.kinetics[0].span),
+            "kinetic k { inside = cell.area }"
+        );
+        assert_eq!(text(ir.kinetics[1].span), "kinetic q = 1");
+    }
+
+    #[test]
+    fn the_ir_dump_shows_the_idw_radius() {
+        let ir = ok("numerics { idw_radius = 7 }");
+        assert!(crate::ir::dump::dump(&ir).contains("idw_radius=7.0"));
+        let ir = ok("");
+        assert!(crate::ir::dump::dump(&ir).contains("idw_radius=default"));
+    }
+
+    #[test]
+    fn numbers_are_shown_short_and_counted_in_words() {
+        assert_eq!(short(3.0 * 0.3), "0.9");
+        assert_eq!(short(0.8999999999999999), "0.9");
+        assert_eq!(short(1000.2500000000001), "1000.25");
+        assert_eq!(short(1234567.8901), "1234567.8901");
+        assert_eq!(short(1e-4), "0.0001");
+        assert_eq!(short(-2.5), "-2.5");
+        assert_eq!(plural(1, "frame"), "1 frame");
+        assert_eq!(plural(3, "frame"), "3 frames");
+        assert_eq!(plural("33.3", "spacing"), "33.3 spacings");
+        assert_eq!(nearest_divisor(1000, 300), 250);
+        assert_eq!(nearest_divisor(1000, 3000), 1000);
+        assert_eq!(nearest_divisor(7, 3), 1);
+        // The end hint shows the multiple of dt in short.
+        let c = check_source(
+            "time { dt = 0.3; end = 1 }\ndomain { x = 0 .. 1; y = 0 .. 1; dx = 1 }\n",
+            Path::new("m.pm"),
+            &Options::default(),
+        );
+        assert!(
+            messages(&c).contains("use `end = 0.9` or `steps = 3`"),
+            "{}",
+            messages(&c)
+        );
+        let c = check_source(
+            "time { dt = 0.3; steps = 3 }\ndomain { x = 0 .. 1; y = 0 .. 1; dx = 1 }\nevent e at 2 { remove cells }\n",
+            Path::new("m.pm"),
+            &Options::default(),
+        );
+        let warning = &c.diagnostics[0].message;
+        assert!(warning.contains("(t = 0.9)"), "{warning}");
+    }
 }

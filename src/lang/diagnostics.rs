@@ -193,22 +193,38 @@ pub fn did_you_mean<'a>(
     best.map(|(c, _)| c)
 }
 
-/// A "did you mean" hint, or the list of what is allowed when nothing is close.
+/// How many candidates a hint lists at most.
+const LISTED: usize = 12;
+
+/// A "did you mean" hint when a candidate is close, however many there are; otherwise the list
+/// of what is allowed, or of the 12 closest when there are more.
 pub fn suggest<'a>(name: &str, candidates: &[&'a str], what: &str) -> Option<String> {
     if let Some(c) = did_you_mean(name, candidates.iter().copied()) {
-        Some(format!("did you mean `{c}`?"))
-    } else if candidates.is_empty() {
-        None
-    } else if candidates.len() <= 12 {
-        Some(format!(
-            "{what}: {}",
-            candidates
-                .iter()
-                .map(|c| format!("`{c}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ))
-    } else {
-        None
+        return Some(format!("did you mean `{c}`?"));
     }
+    if candidates.is_empty() {
+        return None;
+    }
+    let quoted = |cs: &[&str]| {
+        cs.iter()
+            .map(|c| format!("`{c}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if candidates.len() <= LISTED {
+        return Some(format!("{what}: {}", quoted(candidates)));
+    }
+    let mut ranked: Vec<&str> = candidates.to_vec();
+    // Stable: equally close candidates keep their order.
+    ranked.sort_by(|a, b| {
+        strsim::jaro_winkler(name, b)
+            .partial_cmp(&strsim::jaro_winkler(name, a))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    ranked.truncate(LISTED);
+    Some(format!(
+        "{what} (the {LISTED} closest of {}): {}",
+        candidates.len(),
+        quoted(&ranked)
+    ))
 }

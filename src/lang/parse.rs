@@ -49,6 +49,9 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
     if let Some(d) = keyword_in_expression(file.clone(), source) {
         return Err(d);
     }
+    if let Some(d) = misplaced_if(file.clone(), source) {
+        return Err(d);
+    }
     let mut model = Model {
         name: None,
         items: Vec::new(),
@@ -58,7 +61,7 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
             Rule::model_decl => model.name = Some(ident(first(pair))),
             Rule::EOI => {}
             Rule::stray => {
-                if let Some(d) = misparsed_block(&pair, source) {
+                if let Some(d) = misplaced_model(&pair) {
                     return Err(d);
                 }
                 model.items.push(item(pair))
@@ -70,48 +73,152 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
 }
 
 /// The grammar's `stray` item catches unknown blocks (`specie c1 { ... }`) so that the checker
-/// can name them with a did-you-mean. It also catches a known block whose keyword is followed
-/// by a name (`species c1 { ... }`, `param K = ...`, `event e at ...`, `cell types`) when that
-/// block has a syntax error inside: the block's own rule failed, so `stray` took its text.
-/// Parse the block again with its own rule, and report where that fails.
-fn misparsed_block(pair: &Pair<Rule>, source: &str) -> Option<Diagnostic> {
-    let start = pair.as_span().start();
+/// can name them with a did-you-mean. Block keywords never start one, except `model`, which
+/// the grammar accepts only at the start of the file: a later `model` line is out of place.
+fn misplaced_model(pair: &Pair<Rule>) -> Option<Diagnostic> {
     let word = pair.clone().into_inner().next()?;
-    let rule = match word.as_str() {
-        "model" => Rule::model_decl,
-        "param" => Rule::param_decl,
-        "time" => Rule::time_block,
-        "domain" => Rule::domain_block,
-        "tissue" => Rule::tissue_block,
-        "cell" => Rule::types_block,
-        "cells" => Rule::cells_block,
-        "kinetic" => Rule::kinetic_decl,
-        "species" => Rule::species_decl,
-        "rules" => Rule::rules_block,
-        "contact" => Rule::contact_block,
-        "mechanics" => Rule::mechanics_block,
-        "numerics" => Rule::numerics_block,
-        "event" => Rule::event_block,
-        "output" => Rule::output_block,
-        _ => return None,
-    };
-    match PmParser::parse(rule, &source[start..]) {
-        Err(e) => Some(syntax_error(&e, source, start)),
-        Ok(_) if rule == Rule::model_decl => Some(
-            Diagnostic::error("pm::syntax", "the `model` line must come first in the file")
-                .at(span_of(&word), "not at the start")
-                .help("name the model once, on the first line: `model my_model`"),
-        ),
-        Ok(_) => None,
+    (word.as_str() == "model").then(|| {
+        Diagnostic::error("pm::syntax", "the `model` line must come first in the file")
+            .at(span_of(&word), "not at the start")
+            .help("name the model once, on the first line: `model my_model`")
+    })
+}
+
+/// An `if` is an operand that runs to the end of its expression (see the grammar). The
+/// grammar reads `if c { 1 } else { 2 } + 1` and `if ... { v } else { w }.x`, and a bare `if`
+/// before the `{` of an event's actions or of an `if` branch: all are reported here.
+fn misplaced_if(file: Pair<Rule>, source: &str) -> Option<Diagnostic> {
+    let mut stack = vec![(file, Rule::file)];
+    while let Some((p, parent)) = stack.pop() {
+        let rule = p.as_rule();
+        let children: Vec<Pair<Rule>> = p.clone().into_inner().collect();
+        match rule {
+            Rule::or_expr
+            | Rule::and_expr
+            | Rule::cmp_expr
+            | Rule::add_expr
+            | Rule::mul_expr
+            | Rule::pow_expr => {
+                // Operands and operators alternate; every operand but the last is followed by
+                // an operator.
+                for pair in children.windows(2).step_by(2) {
+                    if let Some(i) = trailing_if(&pair[0]) {
+                        return Some(operator_after_if(&i, &pair[1], source));
+                    }
+                }
+            }
+            Rule::postfix_expr if children.len() > 1 && children[0].as_rule() == Rule::if_expr => {
+                return Some(operator_after_if(&children[0], &children[1], source));
+            }
+            Rule::expr_no_block => {
+                if let Some(i) = children.first().cloned().and_then(bare_if) {
+                    let (place, opens) = match parent {
+                        Rule::trigger_at => ("the time of an event", "the event's actions"),
+                        Rule::trigger_when => ("the condition of an event", "the event's actions"),
+                        _ => ("the condition of an `if`", "its first branch"),
+                    };
+                    return Some(
+                        Diagnostic::error(
+                            "pm::syntax",
+                            format!("an `if` in {place} must be in parentheses"),
+                        )
+                        .at(keyword_span(&i), "not in parentheses")
+                        .help(format!(
+                            "the `{{` after {place} opens {opens}: write `(if ... {{ ... }} else {{ ... }})`"
+                        )),
+                    );
+                }
+            }
+            _ => {}
+        }
+        // Depth first, in source order.
+        for c in children.into_iter().rev() {
+            stack.push((c, rule));
+        }
     }
+    None
+}
+
+/// The `if` that ends `pair`, when nothing closes it: `1 + if c { a } else { b }`.
+fn trailing_if<'i>(pair: &Pair<'i, Rule>) -> Option<Pair<'i, Rule>> {
+    match pair.as_rule() {
+        Rule::if_expr => Some(pair.clone()),
+        Rule::expr
+        | Rule::or_expr
+        | Rule::and_expr
+        | Rule::cmp_expr
+        | Rule::add_expr
+        | Rule::mul_expr
+        | Rule::unary_expr
+        | Rule::pow_expr => trailing_if(&pair.clone().into_inner().last()?),
+        Rule::postfix_expr => {
+            let mut i = pair.clone().into_inner();
+            let first = i.next()?;
+            if i.next().is_none() {
+                trailing_if(&first)
+            } else {
+                None
+            }
+        }
+        _ => None,
+    }
+}
+
+/// The first `if` in `pair` that no parentheses, call or branch encloses.
+fn bare_if<'i>(pair: Pair<'i, Rule>) -> Option<Pair<'i, Rule>> {
+    match pair.as_rule() {
+        Rule::if_expr => Some(pair),
+        Rule::paren | Rule::call | Rule::block => None,
+        _ => pair.into_inner().find_map(bare_if),
+    }
+}
+
+/// The span of the `if` keyword of an `if_expr`.
+fn keyword_span(if_expr: &Pair<Rule>) -> Span {
+    let s = if_expr.as_span().start();
+    Span::new(s, s + 2)
+}
+
+fn operator_after_if(if_expr: &Pair<Rule>, next: &Pair<Rule>, source: &str) -> Diagnostic {
+    let next_span = span_of(next);
+    let (what, example) = if next.as_rule() == Rule::member {
+        let text = &source[next_span.start..next_span.end];
+        (
+            format!("`{text}`"),
+            format!("(if ... {{ ... }} else {{ ... }}){text}"),
+        )
+    } else {
+        let op = next.as_str().trim();
+        (
+            format!("`{op}`"),
+            format!("(if ... {{ ... }} else {{ ... }}) {op} ..."),
+        )
+    };
+    Diagnostic::error(
+        "pm::syntax",
+        format!("{what} cannot follow an `if` expression without parentheses"),
+    )
+    .at(next_span, "after the last `}` of the `if`")
+    .also(keyword_span(if_expr), "this `if` runs to its last `}`")
+    .help(format!(
+        "an `if` runs to the end of its expression; to combine it with more, put it in parentheses: `{example}`"
+    ))
 }
 
 /// A block whose `{` is never closed swallows the rest of the file, and the parser fails
 /// far from the slip: say which block is open and where the next block starts inside it.
 /// `error_at` is where the parser failed; a failure before the `{` is another problem.
 fn unclosed_block(source: &str, error_at: usize) -> Option<Diagnostic> {
-    let open = open_brackets(source, source.len());
-    let &(at, _) = open.iter().find(|(_, c)| *c == '{')?;
+    // Braces alone: an unclosed `(` inside a block must not make its `}` look missing.
+    let mut open = Vec::new();
+    scan(source, 0, source.len(), |i, c| match c {
+        b'{' => open.push(i),
+        b'}' => {
+            open.pop();
+        }
+        _ => {}
+    });
+    let &at = open.first()?;
     if error_at < at {
         return None;
     }
@@ -715,6 +822,19 @@ fn syntax_hint(
             .into_iter()
             .rev()
             .collect();
+        // The words of the statement before the `=` that is missing.
+        let stmt_start = before.rfind(['\n', ';', '{']).map_or(0, |i| i + 1);
+        let head: Vec<&str> = before[stmt_start..].split_whitespace().collect();
+        if let ["boundary", side] = head[..] {
+            if !found.is_empty() && found != "}" {
+                return (
+                    Some(format!(
+                        "a boundary condition is written `boundary {side} = {found}(...)`"
+                    )),
+                    None,
+                );
+            }
+        }
         if !key.is_empty() && !found.is_empty() && found != "}" {
             return (
                 Some(format!("a setting is written `{key} = {found}`")),
@@ -804,9 +924,55 @@ fn describe(rule: Rule) -> Option<Word> {
     })
 }
 
+/// The span of a pair without the spaces and comments that pest takes in after a rule that
+/// ends in an optional or repeated part (`kinetic k = 1 // note` ends at `1`).
 fn span_of(pair: &Pair<Rule>) -> Span {
     let s = pair.as_span();
-    Span::new(s.start(), s.end())
+    Span::new(s.start(), s.start() + content_len(pair.as_str()))
+}
+
+/// The length of `text` up to the end of its last character that is not a space or part of
+/// a comment.
+fn content_len(text: &str) -> usize {
+    let b = text.as_bytes();
+    if !text.contains("//") && !text.contains("/*") {
+        return text.trim_end().len();
+    }
+    let mut end = 0;
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
+                    i += 1;
+                }
+                i += 2;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' && b[i] != b'\n' {
+                    i += 1;
+                }
+                if b.get(i) == Some(&b'"') {
+                    i += 1;
+                }
+                end = i;
+            }
+            c if c.is_ascii_whitespace() => i += 1,
+            _ => {
+                i += 1;
+                end = i;
+            }
+        }
+    }
+    // A multi-byte character's last byte counts as content; `end` is on a char boundary.
+    end.min(b.len())
 }
 
 fn first(pair: Pair<Rule>) -> Pair<Rule> {
