@@ -1,3 +1,3 @@
+pub mod cells;
 pub mod off;
 pub mod vtk;
-pub mod cells;
