@@ -3,6 +3,16 @@
 //! phase). Each vertex `r0` gathers its own contact accelerations; the reactions on the edge
 //! ends `r1`, `r2` are recorded per fixed block of vertices and applied block by block, so the
 //! sums are race-free and in an order that does not depend on the number of threads.
+//!
+//! Layout for speed: the cell list keeps, in box order, a copy of every vertex's position, of
+//! the two edge vectors at it and of its neighbours along its cell, so that scanning a 3 x 3
+//! neighbourhood reads contiguous memory, four candidates at a time where the processor has
+//! AVX2. The reactions of each block are bucketed by the chunk of vertices they act on, so that
+//! they can be applied chunk by chunk in parallel. None of this changes a result: every vertex
+//! sees its candidates in the same order (box by box, increasing index within a box), every
+//! quantity is computed by the same operations in the same order (vector lanes do exactly the
+//! scalar arithmetic, without fused multiply-adds), and every vertex receives its reactions in
+//! block order, then in the order they arose, whatever the number of threads.
 
 use super::params::{CellInputs, MechParams};
 use super::tissue::Tissue;
@@ -10,6 +20,41 @@ use rayon::prelude::*;
 
 /// Vertices per block of the contact loop: the unit of parallel work and of summation order.
 const BLOCK: usize = 1024;
+
+/// Reactions are bucketed by target chunks of `1 << CHUNK_SHIFT` vertices (only the unit of
+/// parallel application: it does not change any sum).
+const CHUNK_SHIFT: usize = 13;
+
+/// Spare entries after the box-order lanes and the hits, so that a scan may read and write
+/// whole groups of up to eight.
+const PAD: usize = 8;
+
+/// Vertices per task of the cell list's parallel passes.
+const PASS: usize = 8192;
+
+/// The box-order lanes of a [`CellList`]: for the vertex `v` at each place, its position and
+/// the edges r_va - r_v and r_vb - r_v to its previous and next vertex with their squared
+/// lengths.
+pub mod lane {
+    pub const X: usize = 0;
+    pub const Y: usize = 1;
+    pub const EAX: usize = 2;
+    pub const EAY: usize = 3;
+    pub const EAA: usize = 4;
+    pub const EBX: usize = 5;
+    pub const EBY: usize = 6;
+    pub const EBB: usize = 7;
+    pub const COUNT: usize = 8;
+}
+
+/// The fields of a [`CellList`]'s `ids`: the vertex, its previous and next vertex along its
+/// cell, and its cell.
+pub mod slot {
+    pub const V: usize = 0;
+    pub const VA: usize = 1;
+    pub const VB: usize = 2;
+    pub const OWNER: usize = 3;
+}
 
 /// Uniform boxes over the tissue's bounding box; boxes hold vertex indices in increasing order.
 #[derive(Debug, Default, Clone)]
@@ -19,31 +64,71 @@ pub struct CellList {
     pub size: f64,
     pub nx: usize,
     pub ny: usize,
-    /// Box `b` holds `sorted[start[b]..start[b + 1]]`.
-    pub start: Vec<u32>,
-    pub sorted: Vec<u32>,
-    /// Positions in box order (copies, for cache-friendly scans).
-    pub sx: Vec<f64>,
-    pub sy: Vec<f64>,
+    /// Box `b` holds `sorted[start[b]..start[b + 1]]` (private: the contact loop relies on
+    /// it being the prefix sums of the box counts).
+    start: Vec<u32>,
+    /// The vertices in box order, followed by `PAD` spare entries.
+    sorted: Vec<u32>,
     /// Box of each vertex.
     pub box_of: Vec<u32>,
+    /// Per-vertex values in box order (see [`lane`]), each followed by `PAD` spare entries
+    /// (private: the contact loop relies on their length).
+    lanes: [Vec<f64>; lane::COUNT],
+    /// Neighbours and cell in box order (see [`slot`]).
+    pub ids: Vec<[u32; 4]>,
+    /// Scratch: the next free place of each box while sorting.
+    fill: Vec<u32>,
+}
+
+/// Splits `a` at the ascending `bounds` (from 0 to `a.len()`) into `bounds.len() - 1` slices.
+fn split_by<'a, T>(mut a: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
+    for w in bounds.windows(2) {
+        let (head, tail) = a.split_at_mut(w[1] - w[0]);
+        out.push(head);
+        a = tail;
+    }
+    out
+}
+
+#[inline]
+fn box_index(x0: f64, y0: f64, size: f64, nx: usize, ny: usize, x: f64, y: f64) -> usize {
+    let bx = (((x - x0) / size) as usize + 1).min(nx - 2);
+    let by = (((y - y0) / size) as usize + 1).min(ny - 2);
+    bx * ny + by
 }
 
 impl CellList {
     /// Rebuilds the boxes for the current positions; `reach` is the largest distance at which
-    /// two vertices can interact.
-    pub fn build(&mut self, x: &[f64], y: &[f64], reach: f64) {
+    /// two vertices can interact. `topo` must be the tissue's current topology.
+    pub fn build(&mut self, t: &Tissue, topo: &Topology, reach: f64) {
+        let (x, y) = (&t.x[..], &t.y[..]);
         let n = x.len();
-        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for i in 0..n {
-            xmin = xmin.min(x[i]);
-            xmax = xmax.max(x[i]);
-            ymin = ymin.min(y[i]);
-            ymax = ymax.max(y[i]);
-        }
-        if n == 0 {
-            (xmin, xmax, ymin, ymax) = (0.0, 0.0, 0.0, 0.0);
-        }
+        assert_eq!(topo.owner.len(), n);
+        // min and max are exact, so the bounding box does not depend on the grouping.
+        let (xmin, xmax, ymin, ymax) = x
+            .par_chunks(PASS)
+            .zip(y.par_chunks(PASS))
+            .map(|(xs, ys)| {
+                let (mut xmin, mut xmax, mut ymin, mut ymax) =
+                    (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+                for (&x, &y) in xs.iter().zip(ys) {
+                    xmin = xmin.min(x);
+                    xmax = xmax.max(x);
+                    ymin = ymin.min(y);
+                    ymax = ymax.max(y);
+                }
+                (xmin, xmax, ymin, ymax)
+            })
+            .reduce(
+                || (f64::MAX, f64::MIN, f64::MAX, f64::MIN),
+                |a, b| (a.0.min(b.0), a.1.max(b.1), a.2.min(b.2), a.3.max(b.3)),
+            );
+        let (xmin, xmax, ymin, ymax) = if n == 0 {
+            (0.0, 0.0, 0.0, 0.0)
+        } else {
+            (xmin, xmax, ymin, ymax)
+        };
         self.size = reach.max(1e-12);
         self.x0 = xmin;
         self.y0 = ymin;
@@ -51,45 +136,128 @@ impl CellList {
         self.nx = ((xmax - xmin) / self.size) as usize + 3;
         self.ny = ((ymax - ymin) / self.size) as usize + 3;
         let nb = self.nx * self.ny;
-        self.start.clear();
-        self.start.resize(nb + 1, 0);
+        let (x0, y0, size, nx, ny) = (self.x0, self.y0, self.size, self.nx, self.ny);
         self.box_of.resize(n, 0);
-        for i in 0..n {
-            let b = self.box_index(x[i], y[i]);
-            self.box_of[i] = b as u32;
-            self.start[b + 1] += 1;
+        self.box_of
+            .par_chunks_mut(PASS)
+            .zip(x.par_chunks(PASS).zip(y.par_chunks(PASS)))
+            .for_each(|(bs, (xs, ys))| {
+                for ((b, &x), &y) in bs.iter_mut().zip(xs).zip(ys) {
+                    *b = box_index(x0, y0, size, nx, ny, x, y) as u32;
+                }
+            });
+        // Counting sort of the vertex indices by box (stable: increasing index in each box), in
+        // parallel over ranges of boxes: each task counts, then places, the vertices of its
+        // boxes. The result does not depend on the ranges.
+        let parts = rayon::current_num_threads().clamp(1, 64).min(nb);
+        let bounds: Vec<usize> = (0..=parts).map(|i| nb * i / parts).collect();
+        self.start.resize(nb + 1, 0);
+        self.start[0] = 0;
+        self.fill.resize(nb, 0);
+        let box_of = &self.box_of[..];
+        let mut counts = split_by(&mut self.start[1..], &bounds);
+        let totals: Vec<u32> = counts
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, c)| {
+                let lo = bounds[i];
+                c.fill(0);
+                for &b in box_of {
+                    if let Some(c) = c.get_mut((b as usize).wrapping_sub(lo)) {
+                        *c += 1;
+                    }
+                }
+                c.iter().sum()
+            })
+            .collect();
+        let mut first = Vec::with_capacity(parts + 1);
+        first.push(0);
+        for &t in &totals {
+            first.push(first[first.len() - 1] + t as usize);
         }
-        for b in 0..nb {
-            self.start[b + 1] += self.start[b];
-        }
-        self.sorted.resize(n, 0);
-        self.sx.resize(n, 0.0);
-        self.sy.resize(n, 0.0);
-        let mut fill: Vec<u32> = self.start[..nb].to_vec();
-        for i in 0..n {
-            let b = self.box_of[i] as usize;
-            let k = fill[b] as usize;
-            self.sorted[k] = i as u32;
-            self.sx[k] = x[i];
-            self.sy[k] = y[i];
-            fill[b] += 1;
-        }
+        self.sorted.resize(n + PAD, u32::MAX);
+        let sorted = split_by(&mut self.sorted[..n], &first);
+        let fill = split_by(&mut self.fill, &bounds);
+        counts
+            .into_par_iter()
+            .zip(fill)
+            .zip(sorted)
+            .enumerate()
+            .for_each(|(i, ((ends, fill), sorted))| {
+                let (lo, base) = (bounds[i], first[i]);
+                let mut sum = base as u32;
+                for (e, f) in ends.iter_mut().zip(fill.iter_mut()) {
+                    *f = sum - base as u32;
+                    sum += *e;
+                    *e = sum;
+                }
+                for (v, &b) in box_of.iter().enumerate() {
+                    if let Some(f) = fill.get_mut((b as usize).wrapping_sub(lo)) {
+                        sorted[*f as usize] = v as u32;
+                        *f += 1;
+                    }
+                }
+            });
+        // Gather the lanes in box order.
+        self.ids.resize(n, [0; 4]);
+        let mut lanes = self.lanes.each_mut().map(|l| {
+            l.resize(n + PAD, 0.0);
+            l[..n].chunks_mut(PASS)
+        });
+        let parts: Vec<[&mut [f64]; lane::COUNT]> = (0..n.div_ceil(PASS))
+            .map(|_| lanes.each_mut().map(|l| l.next().unwrap()))
+            .collect();
+        parts
+            .into_par_iter()
+            .zip(self.ids.par_chunks_mut(PASS))
+            .zip(self.sorted[..n].par_chunks(PASS))
+            .for_each(|((mut l, is), vs)| {
+                let len = vs.len();
+                assert!(is.len() == len && l.iter().all(|l| l.len() == len));
+                for (k, (i, &v)) in is.iter_mut().zip(vs).enumerate() {
+                    let v = v as usize;
+                    let (va, vb) = (topo.prev[v], topo.next[v]);
+                    let (rx, ry) = (x[v], y[v]);
+                    let (eax, eay) = (x[va as usize] - rx, y[va as usize] - ry);
+                    let (ebx, eby) = (x[vb as usize] - rx, y[vb as usize] - ry);
+                    *i = [v as u32, va, vb, topo.owner[v]];
+                    let values = [
+                        rx,
+                        ry,
+                        eax,
+                        eay,
+                        eax * eax + eay * eay,
+                        ebx,
+                        eby,
+                        ebx * ebx + eby * eby,
+                    ];
+                    for (lane, value) in l.iter_mut().zip(values) {
+                        lane[k] = value;
+                    }
+                }
+            });
     }
 
     #[inline]
     pub fn box_index(&self, x: f64, y: f64) -> usize {
-        let bx = (((x - self.x0) / self.size) as usize + 1).min(self.nx - 2);
-        let by = (((y - self.y0) / self.size) as usize + 1).min(self.ny - 2);
-        bx * self.ny + by
+        box_index(self.x0, self.y0, self.size, self.nx, self.ny, x, y)
+    }
+
+    /// The sorted places of the 3 boxes of the column centred on box `col`.
+    #[inline]
+    fn column(&self, col: usize) -> std::ops::Range<usize> {
+        self.start[col - 1] as usize..self.start[col + 2] as usize
     }
 }
 
-/// The vertex topology the contact loop needs: owner cell, previous and next vertex.
+/// The vertex topology the contact loop needs: owner cell, previous and next vertex. It
+/// depends only on the tissue's `offsets`, which it remembers.
 #[derive(Debug, Default, Clone)]
 pub struct Topology {
     pub owner: Vec<u32>,
     pub prev: Vec<u32>,
     pub next: Vec<u32>,
+    offsets: Vec<usize>,
 }
 
 impl Topology {
@@ -107,6 +275,14 @@ impl Topology {
                 self.next[v] = if v + 1 == b { a } else { v + 1 } as u32;
             }
         }
+        self.offsets.clone_from(&t.offsets);
+    }
+
+    /// Rebuilds only if the tissue's cells changed since the last build.
+    pub fn update(&mut self, t: &Tissue) {
+        if self.offsets != t.offsets || self.owner.len() != t.vertex_count() {
+            self.build(t);
+        }
     }
 }
 
@@ -115,119 +291,642 @@ impl Topology {
 fn point_edge(r0: (f64, f64), r1: (f64, f64), r2: (f64, f64)) -> (f64, f64, f64, f64, f64) {
     let (ex, ey) = (r2.0 - r1.0, r2.1 - r1.1);
     let (wx, wy) = (r0.0 - r1.0, r0.1 - r1.1);
-    let xi = (wx * ex + wy * ey) / (ex * ex + ey * ey);
+    edge_closest(wx, wy, ex, ey, ex * ex + ey * ey)
+}
+
+/// [`point_edge`] from w = r0 - r1, e = r2 - r1 and ee = |e|^2.
+#[inline(always)]
+fn edge_closest(wx: f64, wy: f64, ex: f64, ey: f64, ee: f64) -> (f64, f64, f64, f64, f64) {
+    let xi = (wx * ex + wy * ey) / ee;
     let xt = xi.clamp(0.0, 1.0);
     let (dx, dy) = (wx - xt * ex, wy - xt * ey);
     (xi, xt, dx, dy, dx * dx + dy * dy)
 }
 
+/// One reaction: the target vertex and its acceleration.
+type Reaction = (u32, f64, f64);
+
+/// A vertex r0's contacts found by the narrow phase, one lane per quantity: for contact `j`,
+/// the place in box order of the vertex r1, whether its edge to the next vertex (not the one
+/// to the previous vertex) is the closer, the clamped position xt along that edge, the vector
+/// dr from the closest point to r0 and its squared length.
+#[derive(Debug, Default, Clone)]
+struct Hits {
+    place: Vec<u64>,
+    pick_b: Vec<u64>,
+    xt: Vec<f64>,
+    drx: Vec<f64>,
+    dry: Vec<f64>,
+    d2: Vec<f64>,
+}
+
+impl Hits {
+    /// Makes room for `n` contacts.
+    fn reserve(&mut self, n: usize) {
+        if self.place.len() < n {
+            self.place.resize(n, 0);
+            self.pick_b.resize(n, 0);
+            for l in [&mut self.xt, &mut self.drx, &mut self.dry, &mut self.d2] {
+                l.resize(n, 0.0);
+            }
+        }
+    }
+}
+
+/// The buffers of one block of the contact loop.
+#[derive(Debug, Default, Clone)]
+struct BlockScratch {
+    /// Per target chunk: the reactions in the order they arose.
+    buckets: Vec<Vec<Reaction>>,
+    /// The sorted places of the current r0's candidates (scalar path).
+    near: Vec<u32>,
+    /// The current r0's contacts, in scan order.
+    hits: Hits,
+}
+
+/// The buffers of the contact loop, kept between steps.
+#[derive(Debug, Default, Clone)]
+pub struct ContactScratch {
+    blocks: Vec<BlockScratch>,
+}
+
+/// What the contact loop reads, shared by all blocks.
+struct Scene<'a> {
+    t: &'a Tissue,
+    topo: &'a Topology,
+    inputs: &'a CellInputs<'a>,
+    lanes: [&'a [f64]; lane::COUNT],
+    ids: &'a [[u32; 4]],
+    sorted: &'a [u32],
+    start: &'a [u32],
+    box_of: &'a [u32],
+    ny: usize,
+    reach2: f64,
+    drmax: f64,
+    drmax2: f64,
+    h: f64,
+    sh: f64,
+    ss: f64,
+    kr: f64,
+    cc: f64,
+    self_check: bool,
+    friction_on: bool,
+    any_rigid: bool,
+    chunks: usize,
+}
+
+/// How the contact loop finds the contacts of a vertex. All give the same results, bit for bit;
+/// they differ in speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Path {
+    Scalar,
+    /// Four candidates at a time (x86_64 with AVX2).
+    Avx2,
+    /// Eight candidates at a time (x86_64 with AVX-512F).
+    Avx512,
+}
+
+impl Path {
+    /// Whether this processor can take the path.
+    pub fn available(self) -> bool {
+        match self {
+            Path::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The fastest path available.
+    pub fn best() -> Path {
+        [Path::Avx512, Path::Avx2]
+            .into_iter()
+            .find(|p| p.available())
+            .unwrap_or(Path::Scalar)
+    }
+}
+
 /// Adds every contact acceleration to `ax`, `ay`. Returns the number of interactions.
+#[allow(clippy::too_many_arguments)]
 pub fn contact_forces(
     t: &Tissue,
     topo: &Topology,
     list: &CellList,
     inputs: &CellInputs,
     params: &MechParams,
+    scratch: &mut ContactScratch,
     ax: &mut [f64],
     ay: &mut [f64],
 ) -> usize {
+    contact_forces_with(t, topo, list, inputs, params, scratch, ax, ay, None)
+}
+
+/// [`contact_forces`] along the given path (`None`: the fastest available).
+#[allow(clippy::too_many_arguments)]
+pub fn contact_forces_with(
+    t: &Tissue,
+    topo: &Topology,
+    list: &CellList,
+    inputs: &CellInputs,
+    params: &MechParams,
+    scratch: &mut ContactScratch,
+    ax: &mut [f64],
+    ay: &mut [f64],
+    path: Option<Path>,
+) -> usize {
     let n = t.vertex_count();
+    assert!(ax.len() == n && ay.len() == n && topo.owner.len() == n);
+    assert!(list.lanes.iter().all(|l| l.len() == n + PAD));
+    assert!(list.sorted.len() == n + PAD && list.ids.len() == n && list.box_of.len() == n);
+    assert!(list.start.last().is_some_and(|&e| e as usize == n));
     let drmax = params.drmax();
-    let reach2 = list.size * list.size;
-    let (h, sh, ss, kr, cc) = (params.h, params.sh, params.ss, params.kr, params.cc);
-    let self_check = params.lmin < h;
-    let friction_on = !inputs.friction.is_zero();
-    // Per block: the reactions on other vertices, in the order they arose.
-    let blocks: Vec<(Vec<(u32, f64, f64)>, usize)> = ax
+    let scene = Scene {
+        t,
+        topo,
+        inputs,
+        lanes: list.lanes.each_ref().map(|l| &l[..]),
+        ids: &list.ids,
+        sorted: &list.sorted,
+        start: &list.start,
+        box_of: &list.box_of,
+        ny: list.ny,
+        reach2: list.size * list.size,
+        drmax,
+        drmax2: drmax * drmax,
+        h: params.h,
+        sh: params.sh,
+        ss: params.ss,
+        kr: params.kr,
+        cc: params.cc,
+        self_check: params.lmin < params.h,
+        friction_on: !inputs.friction.is_zero(),
+        any_rigid: t.rigid.iter().any(|&r| r),
+        chunks: n.div_ceil(1 << CHUNK_SHIFT).max(1),
+    };
+    let blocks = n.div_ceil(BLOCK);
+    scratch.blocks.resize_with(blocks, Default::default);
+    let path = path.unwrap_or_else(Path::best);
+    assert!(
+        path.available(),
+        "{path:?} is not available on this processor"
+    );
+    let total = ax
         .par_chunks_mut(BLOCK)
         .zip(ay.par_chunks_mut(BLOCK))
+        .zip(scratch.blocks.par_iter_mut())
         .enumerate()
-        .map(|(blk, (bax, bay))| {
-            let mut reactions = Vec::new();
-            let mut count = 0;
+        .map(|(blk, ((bax, bay), sc))| {
             let first = blk * BLOCK;
-            for (k, v0) in (first..(first + bax.len()).min(n)).enumerate() {
-                let p0 = topo.owner[v0] as usize;
-                let r0 = (t.x[v0], t.y[v0]);
-                let b = list.box_of[v0] as usize;
-                let (mut gx, mut gy) = (0.0, 0.0);
-                for bx in [b - list.ny, b, b + list.ny] {
-                    let lo = list.start[bx - 1] as usize;
-                    let hi = list.start[bx + 2] as usize;
-                    for s in lo..hi {
-                        let (dx, dy) = (list.sx[s] - r0.0, list.sy[s] - r0.1);
-                        if dx * dx + dy * dy > reach2 {
-                            continue;
-                        }
-                        let v1 = list.sorted[s] as usize;
-                        if v1 == v0 || topo.prev[v1] as usize == v0 || topo.next[v1] as usize == v0
-                        {
-                            continue;
-                        }
-                        let p1 = topo.owner[v1] as usize;
-                        if t.rigid[p0] && t.rigid[p1] {
-                            continue;
-                        }
-                        let r1 = (t.x[v1], t.y[v1]);
-                        let (va, vb) = (topo.prev[v1] as usize, topo.next[v1] as usize);
-                        let ea = point_edge(r0, r1, (t.x[va], t.y[va]));
-                        let eb = point_edge(r0, r1, (t.x[vb], t.y[vb]));
-                        let (v2, (xi, xt, drx, dry, d2)) =
-                            if ea.4 > eb.4 { (vb, eb) } else { (va, ea) };
-                        if xi > 1.0 || d2 >= drmax * drmax {
-                            continue;
-                        }
-                        if self_check && p0 == p1 && !far_along(t, topo, v0, v1, v2, h) {
-                            continue;
-                        }
-                        let d = d2.sqrt();
-                        let dvx = t.vx[v0] - t.vx[v1] - xt * (t.vx[v2] - t.vx[v1]);
-                        let dvy = t.vy[v0] - t.vy[v1] - xt * (t.vy[v2] - t.vy[v1]);
-                        let q = (drx * dvx + dry * dvy) / d2;
-                        let mut f = -cc * q;
-                        if d < h {
-                            f += kr * (h / d - 1.0);
-                        } else if p0 != p1 {
-                            let kh = inputs.adhesion.get(p0, p1, &t.cell_type);
-                            f += if d < h + sh {
-                                kh * (h / d - 1.0)
-                            } else {
-                                kh * sh / ss * (1.0 - drmax / d)
-                            };
-                        }
-                        let (mut fx, mut fy) = (f * drx, f * dry);
-                        if friction_on && p0 != p1 {
-                            let (tx, ty) = (dvx - q * drx, dvy - q * dry);
-                            let tv = tx.hypot(ty);
-                            if tv > 0.0 {
-                                let mu = inputs.friction.get(p0, p1, &t.cell_type);
-                                let c = -mu * f.abs() * d / tv;
-                                fx += c * tx;
-                                fy += c * ty;
-                            }
-                        }
-                        gx += fx;
-                        gy += fy;
-                        reactions.push((v1 as u32, (xt - 1.0) * fx, (xt - 1.0) * fy));
-                        reactions.push((v2 as u32, -xt * fx, -xt * fy));
-                        count += 1;
-                    }
-                }
-                bax[k] += gx;
-                bay[k] += gy;
+            match path {
+                // SAFETY: the processor has AVX2 (asserted above).
+                #[cfg(target_arch = "x86_64")]
+                Path::Avx2 => unsafe { simd::block(&scene, first, bax, bay, sc) },
+                // SAFETY: the processor has AVX-512F (asserted above).
+                #[cfg(target_arch = "x86_64")]
+                Path::Avx512 => unsafe { simd512::block(&scene, first, bax, bay, sc) },
+                _ => block(&scene, first, bax, bay, sc, scalar_hits),
             }
-            (reactions, count)
         })
-        .collect();
-    let mut total = 0;
-    for (reactions, count) in blocks {
-        total += count;
-        for (v, fx, fy) in reactions {
-            ax[v as usize] += fx;
-            ay[v as usize] += fy;
-        }
-    }
+        .sum();
+    // Every vertex gets its reactions in block order, then in the order they arose.
+    let blocks = &scratch.blocks[..blocks];
+    ax.par_chunks_mut(1 << CHUNK_SHIFT)
+        .zip(ay.par_chunks_mut(1 << CHUNK_SHIFT))
+        .enumerate()
+        .for_each(|(c, (cax, cay))| {
+            let base = c << CHUNK_SHIFT;
+            for sc in blocks {
+                for &(v, fx, fy) in &sc.buckets[c] {
+                    let i = v as usize - base;
+                    cax[i] += fx;
+                    cay[i] += fy;
+                }
+            }
+        });
     total
+}
+
+/// The contact loop over the vertices `first..first + bax.len()`: adds r0's own contact
+/// accelerations to `bax`, `bay` and records the reactions in `sc`. Returns the number of
+/// interactions.
+///
+/// `find(scene, r0, excl, cols, near, hits)` finds r0's contacts among the places `cols`
+/// (three ranges, in order) other than the vertices `excl` (r0 and its neighbours), writes them
+/// to `hits` (which has room for every place and `PAD` more) and returns how many; `near` is
+/// scratch.
+#[inline(always)]
+fn block<F>(
+    sc_: &Scene,
+    first: usize,
+    bax: &mut [f64],
+    bay: &mut [f64],
+    sc: &mut BlockScratch,
+    find: F,
+) -> usize
+where
+    F: Fn(&Scene, (f64, f64), [u32; 3], [(usize, usize); 3], &mut Vec<u32>, &mut Hits) -> usize,
+{
+    let s = sc_;
+    let t = s.t;
+    let (x, y, vx, vy) = (&t.x[..], &t.y[..], &t.vx[..], &t.vy[..]);
+    let (owner, prev, next) = (&s.topo.owner[..], &s.topo.prev[..], &s.topo.next[..]);
+    let BlockScratch {
+        buckets,
+        near,
+        hits,
+    } = sc;
+    buckets.resize_with(s.chunks, Vec::new);
+    for b in buckets.iter_mut() {
+        b.clear();
+    }
+    let mut count = 0;
+    for (k, (a_x, a_y)) in bax.iter_mut().zip(bay.iter_mut()).enumerate() {
+        let v0 = first + k;
+        let p0 = owner[v0] as usize;
+        let (x0, y0) = (x[v0], y[v0]);
+        let b = s.box_of[v0] as usize;
+        let excl = [v0 as u32, prev[v0], next[v0]];
+        let column = |c: usize| (s.start[c - 1] as usize, s.start[c + 2] as usize);
+        let cols = [column(b - s.ny), column(b), column(b + s.ny)];
+        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+        hits.reserve(places + PAD);
+        let nh = find(s, (x0, y0), excl, cols, near, hits);
+        // The contact law.
+        let (mut gx, mut gy) = (0.0, 0.0);
+        let lanes = hits.place[..nh].iter().zip(&hits.pick_b[..nh]);
+        let lanes = lanes.zip(hits.xt[..nh].iter().zip(&hits.drx[..nh]));
+        let lanes = lanes.zip(hits.dry[..nh].iter().zip(&hits.d2[..nh]));
+        for (((&place, &pick_b), (&xt, &drx)), (&dry, &d2)) in lanes {
+            let id = &s.ids[place as usize];
+            let v1 = id[slot::V] as usize;
+            let v2 = id[if pick_b != 0 { slot::VB } else { slot::VA }] as usize;
+            let p1 = id[slot::OWNER] as usize;
+            if s.any_rigid && t.rigid[p0] && t.rigid[p1] {
+                continue;
+            }
+            if s.self_check && p0 == p1 && !far_along(t, s.topo, v0, v1, v2, s.h) {
+                continue;
+            }
+            let d = d2.sqrt();
+            let dvx = vx[v0] - vx[v1] - xt * (vx[v2] - vx[v1]);
+            let dvy = vy[v0] - vy[v1] - xt * (vy[v2] - vy[v1]);
+            let q = (drx * dvx + dry * dvy) / d2;
+            let mut f = -s.cc * q;
+            if d < s.h {
+                f += s.kr * (s.h / d - 1.0);
+            } else if p0 != p1 {
+                let kh = s.inputs.adhesion.get(p0, p1, &t.cell_type);
+                f += if d < s.h + s.sh {
+                    kh * (s.h / d - 1.0)
+                } else {
+                    kh * s.sh / s.ss * (1.0 - s.drmax / d)
+                };
+            }
+            let (mut fx, mut fy) = (f * drx, f * dry);
+            if s.friction_on && p0 != p1 {
+                let (tx, ty) = (dvx - q * drx, dvy - q * dry);
+                let tv = tx.hypot(ty);
+                if tv > 0.0 {
+                    let mu = s.inputs.friction.get(p0, p1, &t.cell_type);
+                    let c = -mu * f.abs() * d / tv;
+                    fx += c * tx;
+                    fy += c * ty;
+                }
+            }
+            gx += fx;
+            gy += fy;
+            buckets[v1 >> CHUNK_SHIFT].push((v1 as u32, (xt - 1.0) * fx, (xt - 1.0) * fy));
+            buckets[v2 >> CHUNK_SHIFT].push((v2 as u32, -xt * fx, -xt * fy));
+            count += 1;
+        }
+        *a_x += gx;
+        *a_y += gy;
+    }
+    count
+}
+
+/// `find` for [`block`] in two passes of simple loops with few unpredictable branches: the broad
+/// phase keeps (without branching) the places within reach, the narrow phase keeps (without
+/// branching) those in contact.
+fn scalar_hits(
+    s: &Scene,
+    r0: (f64, f64),
+    excl: [u32; 3],
+    cols: [(usize, usize); 3],
+    near: &mut Vec<u32>,
+    hits: &mut Hits,
+) -> usize {
+    let (sx, sy) = (s.lanes[lane::X], s.lanes[lane::Y]);
+    let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+    if near.len() < places {
+        near.resize(places, 0);
+    }
+    let mut m = 0;
+    for (lo, hi) in cols {
+        let near = &mut near[m..m + (hi - lo)];
+        let mut k = 0;
+        let (xs, ys, vs) = (&sx[lo..hi], &sy[lo..hi], &s.sorted[lo..hi]);
+        for (p, ((&px, &py), &v)) in (lo..hi).zip(xs.iter().zip(ys).zip(vs)) {
+            let (wx, wy) = (r0.0 - px, r0.1 - py);
+            let keep =
+                !(wx * wx + wy * wy > s.reach2) & (v != excl[0]) & (v != excl[1]) & (v != excl[2]);
+            // `k` counts the kept places before `p`, so `k <= p - lo < near.len()`.
+            near[k] = p as u32;
+            k += keep as usize;
+        }
+        m += k;
+    }
+    let l = &s.lanes;
+    let mut nh = 0;
+    for &p in &near[..m] {
+        let p = p as usize;
+        let (wx, wy) = (r0.0 - sx[p], r0.1 - sy[p]);
+        let ea = edge_closest(wx, wy, l[lane::EAX][p], l[lane::EAY][p], l[lane::EAA][p]);
+        let eb = edge_closest(wx, wy, l[lane::EBX][p], l[lane::EBY][p], l[lane::EBB][p]);
+        let pick_b = ea.4 > eb.4;
+        let (xi, xt, drx, dry, d2) = if pick_b { eb } else { ea };
+        hits.place[nh] = p as u64;
+        hits.pick_b[nh] = pick_b as u64;
+        hits.xt[nh] = xt;
+        hits.drx[nh] = drx;
+        hits.dry[nh] = dry;
+        hits.d2[nh] = d2;
+        nh += !(xi > 1.0 || d2 >= s.drmax2) as usize;
+    }
+    nh
+}
+
+/// The contact loop with AVX2: the broad and the narrow phase in one pass over the places,
+/// four at a time.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use super::{BlockScratch, Hits, PAD, Scene, lane};
+    use std::arch::x86_64::*;
+
+    /// [`super::block`] with [`hits`].
+    ///
+    /// # Safety
+    /// The processor must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn block(
+        s: &Scene,
+        first: usize,
+        bax: &mut [f64],
+        bay: &mut [f64],
+        sc: &mut BlockScratch,
+    ) -> usize {
+        // The closure inherits AVX2 from this function.
+        super::block(s, first, bax, bay, sc, |s, r0, excl, cols, _, hits| {
+            hits_avx2(s, r0, excl, cols, hits)
+        })
+    }
+
+    /// Row `m`: the 32-bit lanes that move the 64-bit lanes set in `m` to the front, in order.
+    const COMPACT: [[i32; 8]; 16] = {
+        let mut t = [[0; 8]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let (mut j, mut k) = (0, 0);
+            while j < 4 {
+                if m >> j & 1 == 1 {
+                    t[m][2 * k] = 2 * j as i32;
+                    t[m][2 * k + 1] = 2 * j as i32 + 1;
+                    k += 1;
+                }
+                j += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
+    /// `find` for [`super::block`], with the same arithmetic as [`super::scalar_hits`] four lanes at
+    /// a time (lanes beyond a range are computed on the spare entries and masked off).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn hits_avx2(
+        s: &Scene,
+        r0: (f64, f64),
+        excl: [u32; 3],
+        cols: [(usize, usize); 3],
+        hits: &mut Hits,
+    ) -> usize {
+        let l = &s.lanes;
+        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+        assert!(hits.place.len() >= places + PAD);
+        // The places end at most at the vertex count n, and the lanes have n + PAD entries.
+        debug_assert!(
+            l.iter()
+                .chain([&s.lanes[0]])
+                .all(|lane| cols.iter().all(|&(_, hi)| hi + PAD <= lane.len()))
+                && cols.iter().all(|&(_, hi)| hi + PAD <= s.sorted.len())
+        );
+        let (x0, y0) = (_mm256_set1_pd(r0.0), _mm256_set1_pd(r0.1));
+        let (reach2, drmax2) = (_mm256_set1_pd(s.reach2), _mm256_set1_pd(s.drmax2));
+        let (zero, one) = (_mm256_setzero_pd(), _mm256_set1_pd(1.0));
+        let ex = excl.map(|e| _mm_set1_epi32(e as i32));
+        let offsets = _mm256_set_epi64x(3, 2, 1, 0);
+        let mut nh = 0;
+        for (lo, hi) in cols {
+            let mut p = lo;
+            while p < hi {
+                // SAFETY: p + 4 <= hi + PAD <= lane.len() for every lane: the places come from
+                // `start`, which ends at n (asserted in `contact_forces`) and does not decrease,
+                // and every lane has n + PAD entries (asserted there too).
+                let load = |k: usize| unsafe { _mm256_loadu_pd(l[k].as_ptr().add(p)) };
+                let wx = _mm256_sub_pd(x0, load(lane::X));
+                let wy = _mm256_sub_pd(y0, load(lane::Y));
+                let dr2 = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
+                let far = _mm256_cmp_pd::<_CMP_GT_OQ>(dr2, reach2);
+                // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
+                let edge = |ekx: usize, eky: usize, ekk: usize| {
+                    let (ex, ey) = (load(ekx), load(eky));
+                    let dot = _mm256_add_pd(_mm256_mul_pd(wx, ex), _mm256_mul_pd(wy, ey));
+                    let xi = _mm256_div_pd(dot, load(ekk));
+                    // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
+                    // exactly f64::clamp.
+                    let xt = _mm256_min_pd(one, _mm256_max_pd(zero, xi));
+                    let dx = _mm256_sub_pd(wx, _mm256_mul_pd(xt, ex));
+                    let dy = _mm256_sub_pd(wy, _mm256_mul_pd(xt, ey));
+                    let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+                    (xi, xt, dx, dy, d2)
+                };
+                let a = edge(lane::EAX, lane::EAY, lane::EAA);
+                let b = edge(lane::EBX, lane::EBY, lane::EBB);
+                let pick_b = _mm256_cmp_pd::<_CMP_GT_OQ>(a.4, b.4);
+                let xi = _mm256_blendv_pd(a.0, b.0, pick_b);
+                let xt = _mm256_blendv_pd(a.1, b.1, pick_b);
+                let dx = _mm256_blendv_pd(a.2, b.2, pick_b);
+                let dy = _mm256_blendv_pd(a.3, b.3, pick_b);
+                let d2 = _mm256_blendv_pd(a.4, b.4, pick_b);
+                let miss = _mm256_or_pd(
+                    _mm256_cmp_pd::<_CMP_GT_OQ>(xi, one),
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(d2, drmax2),
+                );
+                let places = _mm256_add_epi64(_mm256_set1_epi64x(p as i64), offsets);
+                // SAFETY: p + 4 <= hi + PAD <= sorted.len(), as for the lanes.
+                let vs = unsafe { _mm_loadu_si128(s.sorted.as_ptr().add(p).cast()) };
+                let same = |e| _mm_cmpeq_epi32(vs, e);
+                let excluded = _mm_or_si128(_mm_or_si128(same(ex[0]), same(ex[1])), same(ex[2]));
+                // Widened to 64-bit lanes (all ones stay all ones).
+                let excluded = _mm256_cvtepi32_epi64(excluded);
+                let reject = _mm256_or_pd(_mm256_or_pd(far, miss), _mm256_castsi256_pd(excluded));
+                let rem = hi - p;
+                let valid = if rem >= 4 { 15 } else { (1 << rem) - 1 };
+                let keep = !_mm256_movemask_pd(reject) as usize & valid;
+                // Compact the kept lanes to the front (each 64-bit lane is two 32-bit ones)
+                // and store all four at `nh`: nh + 4 <= places + PAD.
+                // SAFETY: `COMPACT` has 16 rows of 8 values.
+                let order = unsafe { _mm256_loadu_si256(COMPACT[keep].as_ptr().cast()) };
+                let pack_pd = |v: __m256d| {
+                    _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), order))
+                };
+                let pack_si = |v: __m256i| _mm256_permutevar8x32_epi32(v, order);
+                // SAFETY: every lane of `hits` has room for nh + 4 values (asserted above, and
+                // nh counts kept places only); the stores are unaligned.
+                unsafe {
+                    let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
+                    _mm256_storeu_pd(at(&mut hits.xt), pack_pd(xt));
+                    _mm256_storeu_pd(at(&mut hits.drx), pack_pd(dx));
+                    _mm256_storeu_pd(at(&mut hits.dry), pack_pd(dy));
+                    _mm256_storeu_pd(at(&mut hits.d2), pack_pd(d2));
+                    let place = hits.place.as_mut_ptr().add(nh).cast();
+                    _mm256_storeu_si256(place, pack_si(places));
+                    let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
+                    _mm256_storeu_si256(pick, pack_si(_mm256_castpd_si256(pick_b)));
+                }
+                // The number of bits set in `keep`, four bits per value of `keep`.
+                nh += (0x4332_3221_3221_2110_u64 >> (4 * keep) & 15) as usize;
+                p += 4;
+            }
+        }
+        nh
+    }
+}
+
+/// The contact loop with AVX-512F: as [`simd`], eight places at a time, with masked loads and
+/// compressing stores.
+#[cfg(target_arch = "x86_64")]
+mod simd512 {
+    use super::{BlockScratch, Hits, PAD, Scene, lane};
+    use std::arch::x86_64::*;
+
+    /// [`super::block`] with [`hits_avx512`].
+    ///
+    /// # Safety
+    /// The processor must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn block(
+        s: &Scene,
+        first: usize,
+        bax: &mut [f64],
+        bay: &mut [f64],
+        sc: &mut BlockScratch,
+    ) -> usize {
+        // The closure inherits AVX-512F from this function.
+        super::block(s, first, bax, bay, sc, |s, r0, excl, cols, _, hits| {
+            hits_avx512(s, r0, excl, cols, hits)
+        })
+    }
+
+    /// `find` for [`super::block`], with the same arithmetic as [`super::scalar_hits`] eight
+    /// lanes at a time (lanes beyond a range are masked off).
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn hits_avx512(
+        s: &Scene,
+        r0: (f64, f64),
+        excl: [u32; 3],
+        cols: [(usize, usize); 3],
+        hits: &mut Hits,
+    ) -> usize {
+        let l = &s.lanes;
+        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+        assert!(hits.place.len() >= places + PAD);
+        // The places end at most at the vertex count n, and the lanes have n + PAD entries.
+        debug_assert!(
+            l.iter()
+                .all(|lane| cols.iter().all(|&(_, hi)| hi + PAD <= lane.len()))
+                && cols.iter().all(|&(_, hi)| hi + PAD <= s.sorted.len())
+        );
+        let (x0, y0) = (_mm512_set1_pd(r0.0), _mm512_set1_pd(r0.1));
+        let (reach2, drmax2) = (_mm512_set1_pd(s.reach2), _mm512_set1_pd(s.drmax2));
+        let (zero, one) = (_mm512_setzero_pd(), _mm512_set1_pd(1.0));
+        let ex = excl.map(|e| _mm512_set1_epi64(e as i64));
+        let offsets = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+        let mut nh = 0;
+        for (lo, hi) in cols {
+            let mut p = lo;
+            while p < hi {
+                let valid: __mmask8 = if hi - p >= 8 {
+                    0xff
+                } else {
+                    (1 << (hi - p)) - 1
+                };
+                // SAFETY: the masked loads read only the valid lanes p..min(p + 8, hi), and
+                // hi <= n <= lane.len(): the places come from `start`, which ends at n
+                // (asserted in `contact_forces`) and does not decrease.
+                let load = |k: usize| unsafe { _mm512_maskz_loadu_pd(valid, l[k].as_ptr().add(p)) };
+                let wx = _mm512_sub_pd(x0, load(lane::X));
+                let wy = _mm512_sub_pd(y0, load(lane::Y));
+                let dr2 = _mm512_add_pd(_mm512_mul_pd(wx, wx), _mm512_mul_pd(wy, wy));
+                let near = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(valid, dr2, reach2);
+                // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
+                let edge = |ekx: usize, eky: usize, ekk: usize| {
+                    let (ex, ey) = (load(ekx), load(eky));
+                    let dot = _mm512_add_pd(_mm512_mul_pd(wx, ex), _mm512_mul_pd(wy, ey));
+                    let xi = _mm512_div_pd(dot, load(ekk));
+                    // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
+                    // exactly f64::clamp.
+                    let xt = _mm512_min_pd(one, _mm512_max_pd(zero, xi));
+                    let dx = _mm512_sub_pd(wx, _mm512_mul_pd(xt, ex));
+                    let dy = _mm512_sub_pd(wy, _mm512_mul_pd(xt, ey));
+                    let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                    (xi, xt, dx, dy, d2)
+                };
+                let a = edge(lane::EAX, lane::EAY, lane::EAA);
+                let b = edge(lane::EBX, lane::EBY, lane::EBB);
+                let pick_b = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a.4, b.4);
+                let xi = _mm512_mask_blend_pd(pick_b, a.0, b.0);
+                let xt = _mm512_mask_blend_pd(pick_b, a.1, b.1);
+                let dx = _mm512_mask_blend_pd(pick_b, a.2, b.2);
+                let dy = _mm512_mask_blend_pd(pick_b, a.3, b.3);
+                let d2 = _mm512_mask_blend_pd(pick_b, a.4, b.4);
+                // Not (xi > 1 or d2 >= drmax^2).
+                let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
+                let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(touch, d2, drmax2);
+                // SAFETY: as for the lanes (`sorted` has n + PAD entries).
+                let vs =
+                    unsafe { _mm256_maskz_loadu_epi32(valid, s.sorted.as_ptr().add(p).cast()) };
+                let vs = _mm512_cvtepu32_epi64(vs);
+                let keep = _mm512_mask_cmpneq_epi64_mask(touch, vs, ex[0]);
+                let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[1]);
+                let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[2]);
+                let places = _mm512_add_epi64(_mm512_set1_epi64(p as i64), offsets);
+                let picks = _mm512_maskz_mov_epi64(pick_b, _mm512_set1_epi64(-1));
+                // SAFETY: every lane of `hits` has room for nh + 8 values (asserted above, and
+                // nh counts kept places only); the stores are unaligned.
+                unsafe {
+                    let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
+                    let pack = |v| _mm512_maskz_compress_pd(keep, v);
+                    _mm512_storeu_pd(at(&mut hits.xt), pack(xt));
+                    _mm512_storeu_pd(at(&mut hits.drx), pack(dx));
+                    _mm512_storeu_pd(at(&mut hits.dry), pack(dy));
+                    _mm512_storeu_pd(at(&mut hits.d2), pack(d2));
+                    let place = hits.place.as_mut_ptr().add(nh).cast();
+                    _mm512_storeu_si512(place, _mm512_maskz_compress_epi64(keep, places));
+                    let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
+                    _mm512_storeu_si512(pick, _mm512_maskz_compress_epi64(keep, picks));
+                }
+                nh += keep.count_ones() as usize;
+                p += 8;
+            }
+        }
+        nh
+    }
 }
 
 /// Self-contact counts only if r0 is more than `h` away along the polygon from the edge
@@ -264,14 +963,13 @@ pub fn neighbour_counts(
             for v1 in t.range(p) {
                 let r1 = (t.x[v1], t.y[v1]);
                 let b = list.box_of[v1] as usize;
-                for bx in [b - list.ny, b, b + list.ny] {
-                    for s in list.start[bx - 1] as usize..list.start[bx + 2] as usize {
-                        let v0 = list.sorted[s] as usize;
-                        let q = topo.owner[v0];
+                for col in [b - list.ny, b, b + list.ny] {
+                    for s in list.column(col) {
+                        let q = list.ids[s][slot::OWNER];
                         if q as usize == p || seen.contains(&q) {
                             continue;
                         }
-                        let r0 = (list.sx[s], list.sy[s]);
+                        let r0 = (list.lanes[lane::X][s], list.lanes[lane::Y][s]);
                         let (va, vb) = (topo.prev[v1] as usize, topo.next[v1] as usize);
                         let da = point_edge(r0, r1, (t.x[va], t.y[va])).4;
                         let db = point_edge(r0, r1, (t.x[vb], t.y[vb])).4;

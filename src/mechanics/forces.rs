@@ -42,7 +42,8 @@ pub struct Walls {
     pub y1: f64,
 }
 
-/// Writes the accelerations of cell `p`'s vertices into `ax`, `ay` (its vertex range).
+/// Writes the accelerations of cell `p`'s vertices into `ax`, `ay` (its vertex range) and
+/// returns the cell's longest edge (0 for a cell without vertices).
 #[allow(clippy::too_many_arguments)]
 pub fn cell_forces(
     t: &Tissue,
@@ -54,12 +55,17 @@ pub fn cell_forces(
     walls: Option<Walls>,
     ax: &mut [f64],
     ay: &mut [f64],
-) {
+) -> f64 {
     let r = t.range(p);
     let (x, y) = (&t.x[r.clone()], &t.y[r.clone()]);
     let (vx, vy) = (&t.vx[r.clone()], &t.vy[r.clone()]);
     let rest = &t.rest[r];
     let n = x.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let (ax, ay) = (&mut ax[..n], &mut ay[..n]);
+    let (vx, vy, rest) = (&vx[..n], &vy[..n], &rest[..n]);
     let ka = inputs.area_stiffness.get(p);
     let kl = inputs.contractility.get(p);
     let gamma = inputs.line_tension.get(p);
@@ -78,13 +84,26 @@ pub fn cell_forces(
         Some((gx, gy)) => (gx[p], gy[p]),
         None => (0.0, 0.0),
     };
+    // Each edge's vector, length, contractility coefficient s / l0 - 1 / l and direction
+    // e / l serve as those of e2 at its first vertex and as those of e1 at the next one (the
+    // same operations on the same values: computed once).
+    let (mut e1x, mut e1y) = (x[0] - x[n - 1], y[0] - y[n - 1]);
+    let mut l1 = e1x.hypot(e1y);
+    let mut c1 = 0.0;
+    if terms.contractility {
+        c1 = s / rest[n - 1] - 1.0 / l1;
+    }
+    let (mut u1x, mut u1y) = (0.0, 0.0);
+    if terms.line_tension {
+        (u1x, u1y) = (e1x / l1, e1y / l1);
+    }
+    let mut longest = 0.0;
     for i in 0..n {
         let im = if i == 0 { n - 1 } else { i - 1 };
         let ip = if i + 1 == n { 0 } else { i + 1 };
-        let (e1x, e1y) = (x[i] - x[im], y[i] - y[im]);
         let (e2x, e2y) = (x[ip] - x[i], y[ip] - y[i]);
-        let l1 = e1x.hypot(e1y);
         let l2 = e2x.hypot(e2y);
+        longest = f64::max(longest, l2);
         // Unnormalised inward normal n = rot(e1 + e2), rot(x, y) = (-y, x).
         let (nx, ny) = (-(e1y + e2y), e1x + e2x);
         let mut fx = cell_ax;
@@ -94,14 +113,16 @@ pub fn cell_forces(
             fy += pressure * ny;
         }
         if terms.contractility {
-            let c1 = s / rest[im] - 1.0 / l1;
             let c2 = s / rest[i] - 1.0 / l2;
             fx -= kl * (c1 * e1x - c2 * e2x);
             fy -= kl * (c1 * e1y - c2 * e2y);
+            c1 = c2;
         }
         if terms.line_tension {
-            fx -= gamma * (e1x / l1 - e2x / l2);
-            fy -= gamma * (e1y / l1 - e2y / l2);
+            let (u2x, u2y) = (e2x / l2, e2y / l2);
+            fx -= gamma * (u1x - u2x);
+            fy -= gamma * (u1y - u2y);
+            (u1x, u1y) = (u2x, u2y);
         }
         if terms.hydrostatics {
             let ysum = y[im] + y[i] + y[ip];
@@ -155,5 +176,7 @@ pub fn cell_forces(
         }
         ax[i] = fx;
         ay[i] = fy;
+        (e1x, e1y, l1) = (e2x, e2y, l2);
     }
+    longest
 }

@@ -1,11 +1,11 @@
 //! One mechanics step, stage by stage (physics.md section 4): remesh, forces, contact,
 //! semi-implicit Euler, growth, division, removal. Each stage has its timer.
 
-use super::contact::{self, CellList, Topology};
+use super::contact::{self, CellList, ContactScratch, Topology};
 use super::forces::{self, Terms, Walls};
 use super::params::{CellInputs, MechParams};
 use super::random::Streams;
-use super::tissue::Tissue;
+use super::tissue::{Tissue, polygon_area};
 use super::topology;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -38,8 +38,12 @@ pub struct Mechanics {
     ax: Vec<f64>,
     ay: Vec<f64>,
     areas: Vec<f64>,
+    /// Each cell's longest edge, from the forces stage.
+    longest: Vec<f64>,
     list: CellList,
     topo: Topology,
+    scratch: ContactScratch,
+    remesh: topology::RemeshScratch,
 }
 
 /// Splits `a` into one slice per cell.
@@ -63,8 +67,11 @@ impl Mechanics {
             ax: Vec::new(),
             ay: Vec::new(),
             areas: Vec::new(),
+            longest: Vec::new(),
             list: CellList::default(),
             topo: Topology::default(),
+            scratch: ContactScratch::default(),
+            remesh: topology::RemeshScratch::default(),
         }
     }
 
@@ -75,9 +82,9 @@ impl Mechanics {
 
     /// Neighbour counts of the current tissue (for output; rebuilds the cell list).
     pub fn neighbour_counts(&mut self, t: &Tissue) -> Vec<u32> {
-        self.topo.build(t);
+        self.topo.update(t);
         let reach = self.params.lmax.max(max_edge(t)) + self.params.drmax();
-        self.list.build(&t.x, &t.y, reach);
+        self.list.build(t, &self.topo, reach);
         contact::neighbour_counts(t, &self.topo, &self.list, &self.params)
     }
 
@@ -92,51 +99,51 @@ impl Mechanics {
     ) -> StepEvents {
         let mut events = StepEvents::default();
         let clock = Instant::now();
-        topology::remesh(t, &self.params);
+        topology::remesh_with(t, &self.params, &mut self.remesh);
         let nv = t.vertex_count();
         let nc = t.cell_count();
         self.timers.remesh += clock.elapsed();
 
-        // Internal forces, cell by cell.
+        // Internal forces, cell by cell (with each cell's area and longest edge).
         let clock = Instant::now();
         self.areas.resize(nc, 0.0);
-        self.areas
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(p, a)| *a = t.area(p));
+        self.longest.resize(nc, 0.0);
         self.ax.resize(nv, 0.0);
         self.ay.resize(nv, 0.0);
         let terms = Terms::new(inputs, &self.params);
         {
             let axs = per_cell(&mut self.ax, &t.offsets);
             let ays = per_cell(&mut self.ay, &t.offsets);
-            let (tt, params, walls, areas) = (&*t, &self.params, self.walls, &self.areas);
+            let (tt, params, walls) = (&*t, &self.params, self.walls);
             axs.into_par_iter()
                 .zip(ays)
+                .zip(self.areas.par_iter_mut().zip(self.longest.par_iter_mut()))
                 .enumerate()
-                .for_each(|(p, (ax, ay))| {
-                    forces::cell_forces(tt, p, areas[p], inputs, params, terms, walls, ax, ay);
+                .for_each(|(p, ((ax, ay), (a, l)))| {
+                    *a = tt.area(p);
+                    *l = forces::cell_forces(tt, p, *a, inputs, params, terms, walls, ax, ay);
                 });
         }
         self.timers.forces += clock.elapsed();
 
         // Contact.
         let clock = Instant::now();
-        self.topo.build(t);
-        let reach = max_edge(t) + self.params.drmax();
-        self.list.build(&t.x, &t.y, reach);
+        self.topo.update(t);
+        let reach = self.longest.iter().copied().fold(0.0, f64::max) + self.params.drmax();
+        self.list.build(t, &self.topo, reach);
         events.contacts = contact::contact_forces(
             t,
             &self.topo,
             &self.list,
             inputs,
             &self.params,
+            &mut self.scratch,
             &mut self.ax,
             &mut self.ay,
         );
         self.timers.contact += clock.elapsed();
 
-        // Semi-implicit Euler for every non-rigid cell, then growth.
+        // Semi-implicit Euler for every non-rigid cell (then its new area), then growth.
         let clock = Instant::now();
         {
             let xs = per_cell(&mut t.x, &t.offsets);
@@ -148,28 +155,25 @@ impl Mechanics {
                 .zip(ys)
                 .zip(vxs)
                 .zip(vys)
+                .zip(self.areas.par_iter_mut())
                 .enumerate()
-                .for_each(|(p, (((x, y), vx), vy))| {
-                    if rigid[p] {
-                        return;
+                .for_each(|(p, ((((x, y), vx), vy), area))| {
+                    if !rigid[p] {
+                        let o = offsets[p];
+                        let n = x.len();
+                        let (ax, ay) = (&ax[o..o + n], &ay[o..o + n]);
+                        let (vx, vy, y) = (&mut vx[..n], &mut vy[..n], &mut y[..n]);
+                        for i in 0..n {
+                            vx[i] += dt * ax[i];
+                            vy[i] += dt * ay[i];
+                            x[i] += dt * vx[i];
+                            y[i] += dt * vy[i];
+                        }
                     }
-                    let o = offsets[p];
-                    for i in 0..x.len() {
-                        vx[i] += dt * ax[o + i];
-                        vy[i] += dt * ay[o + i];
-                        x[i] += dt * vx[i];
-                        y[i] += dt * vy[i];
-                    }
+                    *area = polygon_area(x, y);
                 });
         }
         let beta = self.params.beta;
-        {
-            let (tt, areas) = (&*t, &mut self.areas);
-            areas
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(p, a)| *a = tt.area(p));
-        }
         for p in 0..nc {
             let alpha = inputs.growth_rate.get(p);
             if !t.rigid[p] && (self.areas[p] > beta * t.target_area[p] || alpha < 0.0) {
@@ -183,8 +187,12 @@ impl Mechanics {
         let max_area = |p: usize| inputs.max_area.get(p);
         events.divisions =
             topology::divide_all(t, &self.areas, &max_area, time + dt, &self.params, streams);
-        events.removed = topology::remove_vanished(t, &self.params);
-        if !events.divisions.is_empty() || events.removed > 0 {
+        if !events.divisions.is_empty() {
+            self.areas.clear();
+            self.areas.extend((0..t.cell_count()).map(|p| t.area(p)));
+        }
+        events.removed = topology::remove_vanished_with_areas(t, &self.areas, &self.params);
+        if events.removed > 0 {
             self.areas = (0..t.cell_count()).map(|p| t.area(p)).collect();
         }
         self.timers.topology += clock.elapsed();

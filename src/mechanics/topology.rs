@@ -117,48 +117,87 @@ fn needs_remesh(t: &Tissue, p: usize, lmax2: f64, lmin2: f64) -> bool {
 
 /// Remeshes every cell that needs it; returns whether anything changed.
 pub fn remesh(t: &mut Tissue, params: &MechParams) -> bool {
+    remesh_with(t, params, &mut RemeshScratch::default())
+}
+
+/// The buffers of [`remesh_with`], kept between calls so that remeshing a large tissue does
+/// not allocate (and fault in) fresh arrays every time.
+#[derive(Debug, Default, Clone)]
+pub struct RemeshScratch {
+    out: Ring,
+    offsets: Vec<usize>,
+}
+
+/// [`remesh`] with reusable buffers: the cells that need it are remeshed in parallel, then the
+/// tissue's vertex arrays are rebuilt in `scratch` (unchanged runs of cells copied whole) and
+/// swapped in.
+pub fn remesh_with(t: &mut Tissue, params: &MechParams, scratch: &mut RemeshScratch) -> bool {
     let (lmax2, lmin2) = (params.lmax * params.lmax, params.lmin * params.lmin);
-    let changed: Vec<Option<Ring>> = (0..t.cell_count())
+    if !(0..t.cell_count())
         .into_par_iter()
-        .map(|p| {
+        .any(|p| needs_remesh(t, p, lmax2, lmin2))
+    {
+        return false;
+    }
+    let changed: Vec<(usize, Ring)> = (0..t.cell_count())
+        .into_par_iter()
+        .filter_map(|p| {
             needs_remesh(t, p, lmax2, lmin2).then(|| {
                 let mut ring = Ring::of(t, p);
                 ring.remesh(params.lmax, params.lmin, t.rigid[p]);
-                ring
+                (p, ring)
             })
         })
         .collect();
-    if changed.iter().all(Option::is_none) {
+    if changed.is_empty() {
         return false;
     }
-    let mut out = Ring::default();
-    let mut offsets = vec![0];
-    for (p, c) in changed.iter().enumerate() {
-        match c {
-            Some(ring) => {
-                out.x.extend_from_slice(&ring.x);
-                out.y.extend_from_slice(&ring.y);
-                out.vx.extend_from_slice(&ring.vx);
-                out.vy.extend_from_slice(&ring.vy);
-                out.rest.extend_from_slice(&ring.rest);
-            }
-            None => {
-                let r = t.range(p);
-                out.x.extend_from_slice(&t.x[r.clone()]);
-                out.y.extend_from_slice(&t.y[r.clone()]);
-                out.vx.extend_from_slice(&t.vx[r.clone()]);
-                out.vy.extend_from_slice(&t.vy[r.clone()]);
-                out.rest.extend_from_slice(&t.rest[r]);
-            }
-        }
-        offsets.push(out.x.len());
+    let n = changed.iter().fold(t.vertex_count(), |n, (p, ring)| {
+        n + ring.len() - t.range(*p).len()
+    });
+    let RemeshScratch { out, offsets } = scratch;
+    for a in [
+        &mut out.x,
+        &mut out.y,
+        &mut out.vx,
+        &mut out.vy,
+        &mut out.rest,
+    ] {
+        a.clear();
+        a.reserve(n);
     }
-    t.x = out.x;
-    t.y = out.y;
-    t.vx = out.vx;
-    t.vy = out.vy;
-    t.rest = out.rest;
-    t.offsets = offsets;
+    offsets.clear();
+    offsets.reserve(t.offsets.len());
+    offsets.push(0);
+    // Copies the unchanged cells from..to whole.
+    let copy_run = |out: &mut Ring, offsets: &mut Vec<usize>, from: usize, to: usize| {
+        let r = t.offsets[from]..t.offsets[to];
+        let base = out.x.len();
+        out.x.extend_from_slice(&t.x[r.clone()]);
+        out.y.extend_from_slice(&t.y[r.clone()]);
+        out.vx.extend_from_slice(&t.vx[r.clone()]);
+        out.vy.extend_from_slice(&t.vy[r.clone()]);
+        out.rest.extend_from_slice(&t.rest[r.clone()]);
+        offsets.extend(t.offsets[from + 1..=to].iter().map(|&o| o - r.start + base));
+    };
+    let mut next = 0;
+    for (p, ring) in &changed {
+        copy_run(out, offsets, next, *p);
+        out.x.extend_from_slice(&ring.x);
+        out.y.extend_from_slice(&ring.y);
+        out.vx.extend_from_slice(&ring.vx);
+        out.vy.extend_from_slice(&ring.vy);
+        out.rest.extend_from_slice(&ring.rest);
+        offsets.push(out.x.len());
+        next = p + 1;
+    }
+    copy_run(out, offsets, next, t.cell_count());
+    std::mem::swap(&mut t.x, &mut out.x);
+    std::mem::swap(&mut t.y, &mut out.y);
+    std::mem::swap(&mut t.vx, &mut out.vx);
+    std::mem::swap(&mut t.vy, &mut out.vy);
+    std::mem::swap(&mut t.rest, &mut out.rest);
+    std::mem::swap(&mut t.offsets, offsets);
     true
 }
 
@@ -343,9 +382,18 @@ pub fn divide_all(
 
 /// Removes non-rigid cells with A < Amin or fewer than 3 vertices; returns how many.
 pub fn remove_vanished(t: &mut Tissue, params: &MechParams) -> usize {
-    let keep: Vec<bool> = (0..t.cell_count())
-        .map(|p| t.rigid[p] || (t.range(p).len() >= 3 && t.area(p) >= params.min_area))
-        .collect();
+    let areas: Vec<f64> = (0..t.cell_count()).map(|p| t.area(p)).collect();
+    remove_vanished_with_areas(t, &areas, params)
+}
+
+/// [`remove_vanished`] given the current area of every cell.
+pub fn remove_vanished_with_areas(t: &mut Tissue, areas: &[f64], params: &MechParams) -> usize {
+    assert_eq!(areas.len(), t.cell_count());
+    let keeps = |p: usize| t.rigid[p] || (t.range(p).len() >= 3 && areas[p] >= params.min_area);
+    if (0..t.cell_count()).all(keeps) {
+        return 0;
+    }
+    let keep: Vec<bool> = (0..t.cell_count()).map(keeps).collect();
     let removed = keep.iter().filter(|k| !**k).count();
     t.retain_cells(&keep);
     removed

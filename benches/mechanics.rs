@@ -1,0 +1,59 @@
+//! One mechanics step of a relaxed, touching hexagonal sheet with the default parameters and
+//! no growth (physics.md sections 2-4): the per-cell forces, the contact with its cell list,
+//! the integration and the (idle) remeshing and division checks.
+//!
+//! cargo bench --bench mechanics
+//! RAYON_NUM_THREADS=1 cargo bench --bench mechanics
+//!
+//! Group `mechanics`: `hex_1000` (25 x 40 cells) and `hex_10000` (100 x 100 cells), 30
+//! vertices per cell. Throughput is per vertex, so criterion's time per element is the time
+//! per vertex-step. Each sheet is relaxed once before it is measured; the measured steps go on
+//! from there (without growth the relaxed sheet stays relaxed).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use polymorph::mechanics::random::Streams;
+use polymorph::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
+use std::hint::black_box;
+
+const DT: f64 = 1e-4;
+
+/// Relaxing steps before measuring: the gaps between the cells settle into the adhesion zone.
+const RELAX: usize = 300;
+
+fn relaxed(rows: usize, cols: usize) -> (Mechanics, Tissue, Streams, usize) {
+    let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, 0.2);
+    let mut m = Mechanics::new(MechParams::default(), None);
+    let s = Streams::new(1);
+    let inputs = CellInputs::defaults(0.0, 1e9);
+    for k in 0..RELAX {
+        m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
+    }
+    (m, t, s, RELAX)
+}
+
+fn sheet(c: &mut Criterion, name: &str, rows: usize, cols: usize) {
+    let (mut m, mut t, s, mut k) = relaxed(rows, cols);
+    let inputs = CellInputs::defaults(0.0, 1e9);
+    let mut g = c.benchmark_group("mechanics");
+    g.throughput(Throughput::Elements(t.vertex_count() as u64));
+    g.sample_size(20);
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let e = m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
+            k += 1;
+            black_box(e.contacts)
+        })
+    });
+    g.finish();
+}
+
+fn hex_1000(c: &mut Criterion) {
+    sheet(c, "hex_1000", 25, 40);
+}
+
+fn hex_10000(c: &mut Criterion) {
+    sheet(c, "hex_10000", 100, 100);
+}
+
+criterion_group!(benches, hex_1000, hex_10000);
+criterion_main!(benches);
