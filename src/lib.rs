@@ -4,6 +4,8 @@
 //! ([`lang::check`]) to the typed IR ([`ir`]), evaluated by the reference interpreter
 //! ([`jit::interp`]) or compiled, then run by the engine.
 
+pub mod chemistry;
+pub mod coupling;
 pub mod io;
 pub mod ir;
 pub mod jit;
