@@ -12,6 +12,7 @@ pub mod jit;
 pub mod lang;
 pub mod mechanics;
 pub mod report;
+pub mod sim;
 
 /// Exit codes shared by every command.
 pub mod exit {

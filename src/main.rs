@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use polymorph::exit;
+use polymorph::ir::model::ModelIr;
 use polymorph::jit::codegen;
 use polymorph::jit::kernel::{Kernel, KernelSpec, kernel_specs};
 use polymorph::lang::check::{self, Options};
@@ -44,6 +45,48 @@ enum Command {
         #[arg(long)]
         timings: bool,
     },
+    /// Run a model: frames, summary and checkpoints into an output folder.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The model file (.pm); not with --resume.
+    #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+    model: Option<PathBuf>,
+    /// Output folder [default: out/<model name>/].
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Override a param: --set NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    set: Vec<(String, f64)>,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads [default: all cores]; results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// End time instead of the model's.
+    #[arg(long)]
+    end: Option<f64>,
+    /// Number of frames instead of the model's.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Use the reference interpreter instead of compiling the kernels.
+    #[arg(long)]
+    no_jit: bool,
+    /// Start over in a folder that holds an earlier run.
+    #[arg(long)]
+    force: bool,
+    /// One line per frame instead of a progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Continue the run in DIR from its last checkpoint.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "end", "frames", "force", "seed", "no_jit", "out"])]
+    resume: Option<PathBuf>,
+    /// Print the wall time per stage at the end.
+    #[arg(long)]
+    timings: bool,
 }
 
 fn parse_set(s: &str) -> Result<(String, f64), String> {
@@ -90,6 +133,7 @@ fn main() -> ExitCode {
             no_jit,
             timings,
         } => cmd_check(model, set, ir, !no_jit, timings),
+        Command::Run(args) => cmd_run(args),
     };
     ExitCode::from(code as u8)
 }
@@ -163,6 +207,7 @@ fn cmd_check(
     let (text, stable) = polymorph::report::summary(&ir, &source, &display);
     if !dump_ir {
         emit(&text);
+        emit(&polymorph::sim::plan::Plan::new(&ir).text());
     }
     let kernels: Vec<String> = specs
         .iter()
@@ -246,4 +291,237 @@ fn report_ice(e: &codegen::JitError, specs: &[KernelSpec], display: &str, source
         "internal compiler error: the {} kernel failed to compile",
         e.kernel
     );
+}
+
+/// Checks a model for `run`: diagnostics printed, the IR or the exit code.
+fn load_model(
+    path: &std::path::Path,
+    source: Option<&str>,
+    set: &[(String, f64)],
+) -> Result<(String, ModelIr), i32> {
+    let display = path.display().to_string();
+    let opts = Options {
+        overrides: set.to_vec(),
+    };
+    let (source, checked) = match source {
+        Some(s) => (s.to_string(), check::check_source(s, path, &opts)),
+        None => match check::check_file(path, &opts) {
+            Ok(x) => x,
+            Err(d) => {
+                print_diagnostics(&[d], &display, "");
+                return Err(exit::INVALID);
+            }
+        },
+    };
+    print_diagnostics(&checked.diagnostics, &display, &source);
+    match checked.ir {
+        Some(ir) => Ok((source, ir)),
+        None => {
+            let n = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+            eprintln!(
+                "error: {display} has {n} error{}",
+                if n == 1 { "" } else { "s" }
+            );
+            Err(exit::INVALID)
+        }
+    }
+}
+
+fn cmd_run(args: RunArgs) -> i32 {
+    use polymorph::sim::checkpoint;
+    use polymorph::sim::engine::Engine;
+    use polymorph::sim::output::RunFolder;
+    use polymorph::sim::run::{self as runner, Request, RunError};
+    if let Some(n) = args.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return exit::USAGE;
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return exit::USAGE;
+        }
+    }
+    // The request: from the command line, or from the folder being resumed.
+    let (request, dir) = match &args.resume {
+        Some(dir) => {
+            let path = dir.join("run.json");
+            let text = match std::fs::read_to_string(&path) {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!(
+                        "error: cannot resume {}: cannot read {}: {e}",
+                        dir.display(),
+                        path.display()
+                    );
+                    return exit::IO;
+                }
+            };
+            let json: serde_json::Value = match serde_json::from_str(&text) {
+                Ok(j) => j,
+                Err(e) => {
+                    eprintln!(
+                        "error: cannot resume {}: {} is not a run manifest: {e}",
+                        dir.display(),
+                        path.display()
+                    );
+                    return exit::INVALID;
+                }
+            };
+            match serde_json::from_value::<Request>(json["request"].clone()) {
+                Ok(r) => (r, dir.clone()),
+                Err(e) => {
+                    eprintln!(
+                        "error: cannot resume {}: {} has no valid request: {e}",
+                        dir.display(),
+                        path.display()
+                    );
+                    return exit::INVALID;
+                }
+            }
+        }
+        None => {
+            let model = args.model.clone().expect("clap requires MODEL");
+            let text = match std::fs::read_to_string(&model) {
+                Ok(t) => t,
+                Err(_) => {
+                    // check_file reports it in the model's terms.
+                    return load_model(&model, None, &args.set)
+                        .err()
+                        .unwrap_or(exit::INVALID);
+                }
+            };
+            let request = Request {
+                model_hash: runner::fnv1a64(text.as_bytes()),
+                model_text: text,
+                model_path: model,
+                overrides: args.set.clone(),
+                seed: args.seed,
+                end: args.end,
+                frames: args.frames,
+                jit: !args.no_jit,
+            };
+            (request, PathBuf::new())
+        }
+    };
+    let (_, mut ir) = match load_model(
+        &request.model_path,
+        Some(&request.model_text),
+        &request.overrides,
+    ) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if let Err(m) = runner::apply_time(&mut ir.time, request.end, request.frames) {
+        eprintln!("error: {m}");
+        return exit::USAGE;
+    }
+    let dir = if args.resume.is_some() {
+        dir
+    } else {
+        args.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&ir.name))
+    };
+    let name = ir.name.clone();
+    let mut engine = match Engine::new(ir, request.seed, request.jit) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return exit::INVALID;
+        }
+    };
+    let (mut folder, first) = if args.resume.is_some() {
+        let r = match checkpoint::read(&dir.join("checkpoint.bin"), &mut engine) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!(
+                    "error: cannot resume {}: {}: {e}",
+                    dir.display(),
+                    dir.join("checkpoint.bin").display()
+                );
+                return exit::IO;
+            }
+        };
+        match RunFolder::reopen(&dir, &engine, r.frame) {
+            Ok(f) => (f, r.frame + 1),
+            Err(e) => {
+                eprintln!("error: cannot resume: {e}");
+                return exit::IO;
+            }
+        }
+    } else {
+        match RunFolder::create(&dir, args.force) {
+            Ok(f) => (f, 0),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return exit::IO;
+            }
+        }
+    };
+    let frames = engine.ir.time.frames;
+    let started = std::time::Instant::now();
+    let start_step = engine.step;
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(frames);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} frame {pos}/{len}  {msg}  ({eta} left)",
+            )
+            .expect("a valid template"),
+        );
+        b
+    });
+    let mut report = |e: &Engine, k: u64| {
+        let rate = (e.step - start_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        let line = format!(
+            "t = {:.4}  cells {}  {:.0} steps/s",
+            e.time,
+            e.tissue.cell_count(),
+            rate
+        );
+        match &bar {
+            Some(b) => {
+                b.set_position(k);
+                b.set_message(line);
+            }
+            None => eprintln!("frame {k}/{frames}  {line}"),
+        }
+    };
+    let result = runner::run(&mut engine, &mut folder, &request, first, &mut report);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    match result {
+        Ok(()) => {
+            eprintln!(
+                "{name}: {} steps to t = {} in {:.2} s; output in {}",
+                engine.step,
+                engine.time,
+                started.elapsed().as_secs_f64(),
+                dir.display()
+            );
+            if args.timings {
+                for (stage, d) in engine.timers.entries() {
+                    eprintln!("  {stage:<10} {:>9.3} s", d.as_secs_f64());
+                }
+            }
+            exit::OK
+        }
+        Err(RunError::Numerical(e)) => {
+            eprintln!("error: the run stopped: {e}");
+            eprintln!(
+                "  help: frames up to the last whole one are kept in {}; a smaller dt or a stable scheme (numerics) may help",
+                dir.display()
+            );
+            exit::NUMERICAL
+        }
+        Err(RunError::Io(e)) => {
+            eprintln!("error: cannot write the output in {}: {e}", dir.display());
+            exit::IO
+        }
+    }
 }

@@ -1,0 +1,130 @@
+//! Per-cell state the engine keeps in the tissue's columns (so that division copies it and
+//! removal compacts it with the cell): the sampled attributes, the sampled coefficients, the
+//! gathered concentrations and gradients, and the cell rules' last values.
+
+use crate::ir::model::{CellValue, Distribution, ModelIr};
+use crate::mechanics::Tissue;
+use crate::mechanics::random::{self, Purpose, Streams};
+
+/// Which column holds what.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    /// Per cell attribute (`ir.cell_attrs`).
+    pub attr: Vec<usize>,
+    /// Per kinetic coefficient: the column of its value inside the cell, if it is not uniform.
+    pub kinetic: Vec<Option<usize>>,
+    /// Per species: the column of its diffusivity inside the cell, if it is not uniform.
+    pub diffusivity: Vec<Option<usize>>,
+    /// Per species: the gathered mean concentration and gradient.
+    pub conc: Vec<usize>,
+    pub grad_x: Vec<usize>,
+    pub grad_y: Vec<usize>,
+    /// The cell kernel's outputs by name (`type`, `growth_rate`, `acceleration.x`, ...).
+    pub rule: Vec<(String, usize)>,
+    pub count: usize,
+}
+
+/// The values drawn at a cell's birth, in a fixed order: attributes, then kinetic
+/// coefficients, then diffusivities.
+fn sampled(ir: &ModelIr) -> Vec<(&Distribution, Slot)> {
+    let mut out = Vec::new();
+    for (i, a) in ir.cell_attrs.iter().enumerate() {
+        if let CellValue::Sampled(d) = &a.init {
+            out.push((d, Slot::Attr(i)));
+        }
+    }
+    for (i, k) in ir.kinetics.iter().enumerate() {
+        if let CellValue::Sampled(d) = &k.inside
+            && !k.is_uniform()
+        {
+            out.push((d, Slot::Kinetic(i)));
+        }
+    }
+    for (i, s) in ir.species.iter().enumerate() {
+        if let CellValue::Sampled(d) = &s.diffusivity.inside
+            && !s.diffusivity.is_uniform()
+        {
+            out.push((d, Slot::Diffusivity(i)));
+        }
+    }
+    out
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    Attr(usize),
+    Kinetic(usize),
+    Diffusivity(usize),
+}
+
+pub fn draw(d: &Distribution, rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+    match *d {
+        Distribution::Constant(v) => v,
+        Distribution::LogNormal { mean, cv, max } => random::lognormal(rng, mean, cv, max),
+        Distribution::Normal { mean, sd, min, max } => random::normal(rng, mean, sd, min, max),
+        Distribution::Uniform { min, max } => random::uniform(rng, min, max),
+    }
+}
+
+impl Layout {
+    pub fn new(ir: &ModelIr, rule_outputs: &[String]) -> Layout {
+        let mut n = 0;
+        let mut next = || {
+            n += 1;
+            n - 1
+        };
+        let attr = ir.cell_attrs.iter().map(|_| next()).collect();
+        let kinetic = ir
+            .kinetics
+            .iter()
+            .map(|k| (!k.is_uniform()).then(&mut next))
+            .collect();
+        let diffusivity = ir
+            .species
+            .iter()
+            .map(|s| (!s.diffusivity.is_uniform()).then(&mut next))
+            .collect();
+        let conc = ir.species.iter().map(|_| next()).collect();
+        let grad_x = ir.species.iter().map(|_| next()).collect();
+        let grad_y = ir.species.iter().map(|_| next()).collect();
+        let rule = rule_outputs.iter().map(|r| (r.clone(), next())).collect();
+        Layout {
+            attr,
+            kinetic,
+            diffusivity,
+            conc,
+            grad_x,
+            grad_y,
+            rule,
+            count: n,
+        }
+    }
+
+    pub fn rule(&self, name: &str) -> Option<usize> {
+        self.rule.iter().find(|(n, _)| n == name).map(|(_, c)| *c)
+    }
+
+    /// Adds the columns to a fresh tissue and draws every cell's values.
+    pub fn install(&self, ir: &ModelIr, t: &mut Tissue, streams: &Streams) {
+        assert!(t.columns.is_empty(), "a fresh tissue");
+        for _ in 0..self.count {
+            t.add_column(0.0);
+        }
+        for p in 0..t.cell_count() {
+            self.draw_cell(ir, t, p, streams);
+        }
+    }
+
+    /// Draws cell `p`'s sampled values from its own stream.
+    pub fn draw_cell(&self, ir: &ModelIr, t: &mut Tissue, p: usize, streams: &Streams) {
+        let mut rng = streams.rng(t.birth_id[p], Purpose::Attributes);
+        for (d, slot) in sampled(ir) {
+            let col = match slot {
+                Slot::Attr(i) => self.attr[i],
+                Slot::Kinetic(i) => self.kinetic[i].expect("a column"),
+                Slot::Diffusivity(i) => self.diffusivity[i].expect("a column"),
+            };
+            t.columns[col][p] = draw(d, &mut rng);
+        }
+    }
+}

@@ -1,0 +1,668 @@
+//! The engine: one step runs mechanics, scatter, chemistry, gather, cell rules and events, in
+//! that order, each only if the plan enables it.
+
+use super::cells::Layout;
+use super::exec::{KernelRef, Kernels};
+use super::plan::Plan;
+use crate::ir::expr::{CellAttr, CellRef, Input};
+use crate::ir::model::{Action, CellRuleKind, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger};
+use crate::jit::kernel::{Output, Role, Slot, SlotMut};
+use crate::mechanics::forces::Walls;
+use crate::mechanics::params::{Field, PairField};
+use crate::mechanics::random::Streams;
+use crate::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// How many times each stage ran: the plan's proof that an effect that is off costs nothing.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Counters {
+    pub steps: u64,
+    pub mechanics: u64,
+    pub scatter: u64,
+    pub velocity: u64,
+    pub chemistry: u64,
+    pub gather: u64,
+    pub cell_rules: u64,
+    pub pair_calls: u64,
+    pub events_fired: u64,
+    pub divisions: u64,
+    pub removals: u64,
+}
+
+/// Wall time per stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StageTimers {
+    pub mechanics: Duration,
+    pub scatter: Duration,
+    pub chemistry: Duration,
+    pub gather: Duration,
+    pub rules: Duration,
+    pub events: Duration,
+    pub output: Duration,
+}
+
+impl StageTimers {
+    pub fn entries(&self) -> [(&'static str, Duration); 7] {
+        [
+            ("mechanics", self.mechanics),
+            ("scatter", self.scatter),
+            ("chemistry", self.chemistry),
+            ("gather", self.gather),
+            ("rules", self.rules),
+            ("events", self.events),
+            ("output", self.output),
+        ]
+    }
+}
+
+/// A value that is not a finite number: the run stops.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{quantity} is {value} at step {step} (t = {time}) {place}")]
+pub struct NumericalFailure {
+    pub quantity: String,
+    pub value: f64,
+    pub step: u64,
+    pub time: f64,
+    pub place: String,
+}
+
+/// Why an engine could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("cannot read the tissue file {path}: {message}")]
+    Tissue { path: String, message: String },
+    #[error(transparent)]
+    Jit(#[from] crate::jit::codegen::JitError),
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// Everything a run is, at one instant.
+pub struct Engine {
+    pub ir: ModelIr,
+    pub plan: Plan,
+    kernels: Kernels,
+    pub layout: Layout,
+    pub tissue: Tissue,
+    pub mechanics: Mechanics,
+    pub streams: Streams,
+    pub time: f64,
+    pub step: u64,
+    /// Current value of every param (events may change the mutable ones).
+    pub params: Vec<f64>,
+    /// Per event: whether it has fired (each fires once).
+    pub fired: Vec<bool>,
+    pub counters: Counters,
+    pub timers: StageTimers,
+}
+
+fn param_values(ir: &ModelIr) -> Vec<f64> {
+    ir.params.iter().map(|p| p.value).collect()
+}
+
+/// The tissue the model starts from.
+fn initial_tissue(ir: &ModelIr) -> Result<Tissue, SetupError> {
+    let mp = MechParams::from_model(&ir.mechanics);
+    Ok(match &ir.tissue {
+        TissueDef::None => Tissue::new(),
+        TissueDef::Load { path, .. } => {
+            let (off, _) = crate::io::off::read_off(path).map_err(|e| SetupError::Tissue {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            Tissue::from_off(&off)
+        }
+        TissueDef::Circle {
+            radius,
+            vertices,
+            x,
+            y,
+        } => Tissue::circle(*radius, *vertices, *x, *y),
+        TissueDef::Hexagonal {
+            rows,
+            cols,
+            size,
+            x,
+            y,
+        } => Tissue::hexagonal(*rows, *cols, *size, *x, *y, mp.h, mp.lmax),
+    })
+}
+
+impl Engine {
+    /// A run of `ir` from t = 0 with the given seed.
+    pub fn new(ir: ModelIr, seed: u64, jit: bool) -> Result<Engine, SetupError> {
+        let plan = Plan::new(&ir);
+        if plan.grid {
+            return Err(SetupError::Unsupported(
+                "models with species are not supported yet".into(),
+            ));
+        }
+        let kernels = Kernels::new(&ir, jit)?;
+        let rule_outputs: Vec<String> = kernels
+            .get(Role::Cell)
+            .map(|k| k.kernel.outputs.iter().map(|(n, _)| n.clone()).collect())
+            .unwrap_or_default();
+        let layout = Layout::new(&ir, &rule_outputs);
+        let streams = Streams::new(seed);
+        let mut tissue = initial_tissue(&ir)?;
+        layout.install(&ir, &mut tissue, &streams);
+        let d = &ir.domain;
+        let walls = Walls {
+            x0: d.x0,
+            x1: d.x1,
+            y0: d.y0,
+            y1: d.y1,
+        };
+        let mechanics = Mechanics::new(MechParams::from_model(&ir.mechanics), Some(walls));
+        let fired = vec![false; ir.events.len()];
+        let params = param_values(&ir);
+        let mut e = Engine {
+            ir,
+            plan,
+            kernels,
+            layout,
+            tissue,
+            mechanics,
+            streams,
+            time: 0.0,
+            step: 0,
+            params,
+            fired,
+            counters: Counters::default(),
+            timers: StageTimers::default(),
+        };
+        e.couple();
+        Ok(e)
+    }
+
+    /// The species fields at the grid nodes (empty without a grid).
+    pub fn fields(&self) -> &[Vec<f64>] {
+        &[]
+    }
+
+    /// Puts a saved state in place (see [`super::checkpoint`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn restore(
+        &mut self,
+        step: u64,
+        time: f64,
+        params: Vec<f64>,
+        fired: Vec<bool>,
+        tissue: Tissue,
+        fields: Vec<Vec<f64>>,
+        counters: Counters,
+    ) -> Result<(), String> {
+        if fields.len() != self.fields().len() {
+            return Err("species fields differ from the model".into());
+        }
+        self.step = step;
+        self.time = time;
+        self.params = params;
+        self.fired = fired;
+        self.tissue = tissue;
+        self.counters = counters;
+        Ok(())
+    }
+
+    pub fn uses_jit(&self) -> bool {
+        self.kernels.is_jit()
+    }
+
+    /// The number of steps of the whole run.
+    pub fn total_steps(&self) -> u64 {
+        self.ir.time.steps
+    }
+
+    /// The stages after mechanics: scatter, chemistry, gather, cell rules.
+    fn couple(&mut self) {
+        if self.plan.cell_rules {
+            let clock = Instant::now();
+            self.cell_rules();
+            self.counters.cell_rules += 1;
+            self.timers.rules += clock.elapsed();
+        }
+    }
+
+    /// One whole step.
+    pub fn advance(&mut self) -> Result<(), NumericalFailure> {
+        let dt = self.ir.time.dt;
+        if self.plan.mechanics {
+            let clock = Instant::now();
+            let pair_calls = AtomicU64::new(0);
+            let inputs = self.step_inputs();
+            let (mut adhesion, mut friction) = (PairStore::default(), PairStore::default());
+            let pairs = PairContext {
+                kernels: &self.kernels,
+                ir: &self.ir,
+                plan: &self.plan,
+                time: self.time,
+                params: &self.params,
+                per_cell: &inputs.per_cell,
+                calls: &pair_calls,
+            };
+            let adhesion = pairs.field(PairRuleKind::Adhesion, &mut adhesion);
+            let friction = pairs.field(PairRuleKind::Friction, &mut friction);
+            let events = self.mechanics.step(
+                &mut self.tissue,
+                &inputs.cell_inputs(adhesion, friction),
+                dt,
+                self.time,
+                &self.streams,
+            );
+            // Daughter 1 keeps the mother's draws; daughter 2 draws its own (physics.md s. 4).
+            for &(_, q) in &events.divisions {
+                self.layout
+                    .draw_cell(&self.ir, &mut self.tissue, q, &self.streams);
+            }
+            self.counters.mechanics += 1;
+            self.counters.divisions += events.divisions.len() as u64;
+            self.counters.removals += events.removed as u64;
+            self.counters.pair_calls += pair_calls.load(Ordering::Relaxed);
+            self.timers.mechanics += clock.elapsed();
+        }
+        self.step += 1;
+        self.time = self.step as f64 * dt;
+        self.counters.steps += 1;
+        if self.plan.mechanics {
+            self.check_tissue()?;
+        }
+        self.couple();
+        if self.plan.events {
+            let clock = Instant::now();
+            self.events();
+            self.timers.events += clock.elapsed();
+        }
+        Ok(())
+    }
+
+    fn check_tissue(&self) -> Result<(), NumericalFailure> {
+        let t = &self.tissue;
+        let bad = |a: &[f64]| a.iter().position(|v| !v.is_finite());
+        for (name, a) in [
+            ("vertex x", &t.x),
+            ("vertex y", &t.y),
+            ("vertex velocity x", &t.vx),
+            ("vertex velocity y", &t.vy),
+        ] {
+            if let Some(v) = bad(a) {
+                let p = t.offsets.partition_point(|&o| o <= v) - 1;
+                return Err(NumericalFailure {
+                    quantity: name.into(),
+                    value: a[v],
+                    step: self.step,
+                    time: self.time,
+                    place: format!(
+                        "at vertex {} of cell {p} (birth id {})",
+                        v - t.offsets[p],
+                        t.birth_id[p]
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// One per-cell value of a kernel input (cell scope).
+    fn cell_input(&self, input: Input) -> Vec<f64> {
+        let t = &self.tissue;
+        let n = t.cell_count();
+        let col = |c: usize| t.columns[c].clone();
+        match input {
+            Input::Cell(_, a) => match a {
+                CellAttr::Area => (0..n).map(|p| t.area(p)).collect(),
+                CellAttr::Perimeter => (0..n).map(|p| t.perimeter(p)).collect(),
+                CellAttr::Type => t.cell_type.iter().map(|&k| k as f64).collect(),
+                CellAttr::Index => (0..n).map(|p| p as f64).collect(),
+                CellAttr::Age => t.birth_time.iter().map(|b| self.time - b).collect(),
+                CellAttr::CentroidX => (0..n).map(|p| t.centroid(p).0).collect(),
+                CellAttr::CentroidY => (0..n).map(|p| t.centroid(p).1).collect(),
+                CellAttr::Phase => t.phase.iter().map(|&k| k as f64).collect(),
+                CellAttr::TargetArea => t.target_area.clone(),
+                CellAttr::Attr(i) => col(self.layout.attr[i as usize]),
+                CellAttr::Kinetic(i) => match self.layout.kinetic[i as usize] {
+                    Some(c) => col(c),
+                    None => vec![self.ir.kinetics[i as usize].outside; n],
+                },
+                CellAttr::Species(s) => col(self.layout.conc[s as usize]),
+                CellAttr::GradX(s) => col(self.layout.grad_x[s as usize]),
+                CellAttr::GradY(s) => col(self.layout.grad_y[s as usize]),
+            },
+            Input::Time => vec![self.time; n],
+            Input::Param(p) => vec![self.params[p as usize]; n],
+            Input::CellCount => vec![n as f64; n],
+            Input::X | Input::Y | Input::Inside | Input::Species(_) | Input::Kinetic(_) => {
+                unreachable!("grid input {input:?} in a cell kernel: the checker rejects it")
+            }
+        }
+    }
+
+    /// Runs the cell kernel and stores its outputs in the rule columns; applies `type`.
+    fn cell_rules(&mut self) {
+        let Some(k) = self.kernels.get(Role::Cell) else {
+            return;
+        };
+        let n = self.tissue.cell_count();
+        if n == 0 {
+            return;
+        }
+        let values: Vec<Vec<f64>> = k
+            .kernel
+            .inputs
+            .iter()
+            .map(|&i| self.cell_input(i))
+            .collect();
+        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+        let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
+        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+        // SAFETY: every slot covers n cells.
+        unsafe { k.run_par(&slots, &out_slots, n) };
+        for (name, o) in &k.kernel.outputs {
+            let col = self.layout.rule(name).expect("a column per output");
+            match *o {
+                Output::Const(v) => self.tissue.columns[col].fill(v),
+                Output::Slot(s) => self.tissue.columns[col].copy_from_slice(&outs[s]),
+            }
+        }
+        if let Some(col) = self.layout.rule(CellRuleKind::Type.name()) {
+            let types = self.ir.cell_types.len().max(1) as u32;
+            for (ty, &v) in self
+                .tissue
+                .cell_type
+                .iter_mut()
+                .zip(&self.tissue.columns[col])
+            {
+                *ty = (v.max(0.0) as u32).min(types - 1);
+            }
+        }
+    }
+
+    /// Per-cell arrays of what the pair kernel reads about a and b (when called per contact).
+    fn per_cell_for_pairs(&self) -> Vec<Vec<f64>> {
+        match self.kernels.get(Role::Pair) {
+            Some(k) if self.plan.pair_kernel => k
+                .kernel
+                .inputs
+                .iter()
+                .map(|&i| match i {
+                    Input::Cell(_, a) => self.cell_input(Input::Cell(CellRef::This, a)),
+                    Input::Time => vec![self.time],
+                    Input::Param(p) => vec![self.params[p as usize]],
+                    Input::CellCount => vec![self.tissue.cell_count() as f64],
+                    _ => unreachable!("grid input in a pair kernel"),
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The mechanics' per-cell inputs, copied out of the tissue's columns (the mechanics step
+    /// changes the tissue while it reads them).
+    fn step_inputs(&self) -> StepInputs {
+        let t = &self.tissue;
+        let rule = |k: CellRuleKind| self.layout.rule(k.name()).map(|c| t.columns[c].clone());
+        let attr = |k: CellRuleKind, i: usize| {
+            rule(k).unwrap_or_else(|| t.columns[self.layout.attr[i]].clone())
+        };
+        let constant = |k: CellRuleKind| self.ir.mechanics.get(k.name());
+        let acceleration = match (
+            self.layout.rule("acceleration.x"),
+            self.layout.rule("acceleration.y"),
+        ) {
+            (Some(x), Some(y)) => Some((t.columns[x].clone(), t.columns[y].clone())),
+            _ => None,
+        };
+        let stiffness = [
+            CellRuleKind::AreaStiffness,
+            CellRuleKind::Contractility,
+            CellRuleKind::LineTension,
+            CellRuleKind::BendingStiffness,
+        ]
+        .map(|k| (rule(k), constant(k)));
+        StepInputs {
+            stiffness,
+            growth_rate: attr(CellRuleKind::GrowthRate, 0),
+            max_area: attr(CellRuleKind::MaxArea, 1),
+            acceleration,
+            per_cell: self.per_cell_for_pairs(),
+        }
+    }
+
+    /// Fires the events whose time or condition has come.
+    fn events(&mut self) {
+        let dt = self.ir.time.dt;
+        let n_events = self.ir.events.len();
+        let mut global: Option<Vec<(String, f64)>> = None;
+        for e in 0..n_events {
+            if self.fired[e] {
+                continue;
+            }
+            let due = match &self.ir.events[e].trigger {
+                Trigger::At(at) => self.time + 0.5 * dt >= *at,
+                Trigger::When(_) => {
+                    let g = global.get_or_insert_with(|| self.eval_global());
+                    let key = format!("{}.when", self.ir.events[e].name);
+                    g.iter().any(|(n, v)| *n == key && *v != 0.0)
+                }
+            };
+            if !due {
+                continue;
+            }
+            self.fired[e] = true;
+            self.counters.events_fired += 1;
+            let g = global.get_or_insert_with(|| self.eval_global()).clone();
+            let actions = self.ir.events[e].actions.clone();
+            let name = self.ir.events[e].name.clone();
+            for (i, a) in actions.iter().enumerate() {
+                match a {
+                    Action::Set { param, .. } => {
+                        let key = format!("{name}.set{i}");
+                        if let Some((_, v)) = g.iter().find(|(n, _)| *n == key) {
+                            self.params[*param as usize] = *v;
+                        }
+                    }
+                    Action::Remove(cond) => {
+                        let n = self.tissue.cell_count();
+                        let keep: Vec<bool> = match cond {
+                            None => vec![false; n],
+                            Some(_) => {
+                                let hit = self.eval_remove(&format!("{name}.remove{i}"));
+                                hit.iter().map(|&h| !h).collect()
+                            }
+                        };
+                        let removed = keep.iter().filter(|&&k| !k).count();
+                        self.tissue.retain_cells(&keep);
+                        self.counters.removals += removed as u64;
+                    }
+                }
+            }
+            // A removal or a new param value changes what the rules see.
+            global = None;
+        }
+    }
+
+    /// The event kernel's outputs (global scope) by name.
+    fn eval_global(&self) -> Vec<(String, f64)> {
+        let Some(k) = self.kernels.get(Role::Event) else {
+            return Vec::new();
+        };
+        let values: Vec<f64> = k
+            .kernel
+            .inputs
+            .iter()
+            .map(|&i| match i {
+                Input::Time => self.time,
+                Input::Param(p) => self.params[p as usize],
+                Input::CellCount => self.tissue.cell_count() as f64,
+                _ => unreachable!("non-global input in the event kernel"),
+            })
+            .collect();
+        let mut outs = vec![0.0; k.kernel.computed.len()];
+        let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
+        let out_slots: Vec<SlotMut> = outs
+            .iter_mut()
+            .map(|v| SlotMut { base: v, stride: 0 })
+            .collect();
+        // SAFETY: one element; every slot points at one value.
+        unsafe { k.run(&slots, &out_slots, 1) };
+        k.kernel
+            .outputs
+            .iter()
+            .map(|(n, o)| {
+                (
+                    n.clone(),
+                    match *o {
+                        Output::Const(v) => v,
+                        Output::Slot(s) => outs[s],
+                    },
+                )
+            })
+            .collect()
+    }
+
+    /// Per cell: whether the named remove condition holds.
+    fn eval_remove(&self, name: &str) -> Vec<bool> {
+        let n = self.tissue.cell_count();
+        let Some(k) = self.kernels.get(Role::Remove) else {
+            return vec![false; n];
+        };
+        match k.kernel.output(name) {
+            None => vec![false; n],
+            Some(Output::Const(v)) => vec![v != 0.0; n],
+            Some(Output::Slot(s)) => {
+                let values: Vec<Vec<f64>> = k
+                    .kernel
+                    .inputs
+                    .iter()
+                    .map(|&i| self.cell_input(i))
+                    .collect();
+                let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+                let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
+                let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+                // SAFETY: every slot covers n cells.
+                unsafe { k.run_par(&slots, &out_slots, n) };
+                outs[s].iter().map(|&v| v != 0.0).collect()
+            }
+        }
+    }
+}
+
+/// One output of the pair kernel for one pair, reading each input through `value`.
+fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
+    let values: Vec<f64> = k.kernel.inputs.iter().map(|&i| value(i)).collect();
+    let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
+    let mut outs = vec![0.0; k.kernel.computed.len()];
+    let out_slots: Vec<SlotMut> = outs
+        .iter_mut()
+        .map(|v| SlotMut { base: v, stride: 0 })
+        .collect();
+    // SAFETY: one element; every slot points at one value.
+    unsafe { k.run(&slots, &out_slots, 1) };
+    outs[slot]
+}
+
+/// What the mechanics reads per cell in one step (owned copies).
+struct StepInputs {
+    /// area_stiffness, contractility, line_tension, bending_stiffness: rule values or constant.
+    stiffness: [(Option<Vec<f64>>, f64); 4],
+    growth_rate: Vec<f64>,
+    max_area: Vec<f64>,
+    acceleration: Option<(Vec<f64>, Vec<f64>)>,
+    /// What the pair kernel reads about each cell (when it is called per contact).
+    per_cell: Vec<Vec<f64>>,
+}
+
+impl StepInputs {
+    fn cell_inputs<'a>(
+        &'a self,
+        adhesion: PairField<'a>,
+        friction: PairField<'a>,
+    ) -> CellInputs<'a> {
+        let f = |i: usize| match &self.stiffness[i] {
+            (Some(v), _) => Field::PerCell(v),
+            (None, c) => Field::Uniform(*c),
+        };
+        CellInputs {
+            area_stiffness: f(0),
+            contractility: f(1),
+            line_tension: f(2),
+            bending_stiffness: f(3),
+            growth_rate: Field::PerCell(&self.growth_rate),
+            max_area: Field::PerCell(&self.max_area),
+            acceleration: self.acceleration.as_ref().map(|(x, y)| (&x[..], &y[..])),
+            adhesion,
+            friction,
+        }
+    }
+}
+
+/// Storage for one pair coefficient's table or per-contact function.
+#[derive(Default)]
+struct PairStore<'a> {
+    table: Vec<f64>,
+    call: Option<Box<dyn Fn(usize, usize) -> f64 + Sync + 'a>>,
+}
+
+struct PairContext<'a> {
+    kernels: &'a Kernels,
+    ir: &'a ModelIr,
+    plan: &'a Plan,
+    time: f64,
+    params: &'a [f64],
+    per_cell: &'a [Vec<f64>],
+    calls: &'a AtomicU64,
+}
+
+impl<'a> PairContext<'a> {
+    /// A pair coefficient: the rule if there is one, else the mechanics constant.
+    fn field<'s>(&self, kind: PairRuleKind, store: &'s mut PairStore<'a>) -> PairField<'s>
+    where
+        'a: 's,
+    {
+        let constant = PairField::Uniform(self.ir.mechanics.get(kind.name()));
+        let Some(k) = self.kernels.get(Role::Pair) else {
+            return constant;
+        };
+        let slot = match k.kernel.output(kind.name()) {
+            None => return constant,
+            Some(Output::Const(v)) => return PairField::Uniform(v),
+            Some(Output::Slot(s)) => s,
+        };
+        let types = self.ir.cell_types.len().max(1);
+        if !self.plan.pair_kernel {
+            // Depends on the two types (and params, time) only: one call per pair of types.
+            store.table.clear();
+            for ta in 0..types {
+                for tb in 0..types {
+                    store.table.push(eval_pair(&k, slot, |i| match i {
+                        Input::Cell(CellRef::A, CellAttr::Type) => ta as f64,
+                        Input::Cell(CellRef::B, CellAttr::Type) => tb as f64,
+                        Input::Time => self.time,
+                        Input::Param(p) => self.params[p as usize],
+                        _ => unreachable!("the plan checked the pair kernel's inputs"),
+                    }));
+                }
+            }
+            return PairField::ByType {
+                table: &store.table[..],
+                types,
+            };
+        }
+        let (kernels, per_cell, calls) = (self.kernels, self.per_cell, self.calls);
+        let f = move |a: usize, b: usize| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            let k = kernels.get(Role::Pair).expect("a pair kernel");
+            let inputs = &k.kernel.inputs;
+            eval_pair(&k, slot, |i| {
+                let at = inputs.iter().position(|&j| j == i).expect("an input");
+                match i {
+                    Input::Cell(CellRef::A, _) => per_cell[at][a],
+                    Input::Cell(CellRef::B, _) => per_cell[at][b],
+                    _ => per_cell[at][0],
+                }
+            })
+        };
+        store.call = Some(Box::new(f));
+        PairField::Fn(store.call.as_deref().expect("just set"))
+    }
+}

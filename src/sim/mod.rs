@@ -1,0 +1,9 @@
+//! The simulation: the plan, the engine that steps the model, and what it writes.
+
+pub mod cells;
+pub mod checkpoint;
+pub mod engine;
+pub mod exec;
+pub mod output;
+pub mod plan;
+pub mod run;

@@ -1,0 +1,258 @@
+//! What a run writes into its folder: per frame `cells_NNNNNN.vtp` (and `grid_NNNNNN.vts`
+//! with a grid), the `cells.pvd` / `grid.pvd` time series, `summary.csv`, and at the end
+//! `final.off`. Every file is written to a temporary name and renamed, so a crash leaves only
+//! whole files; `summary.csv` is rewritten whole each frame for the same reason.
+
+use super::engine::Engine;
+use crate::io::vtk::{CellField, FieldData, write_pvd};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// The files of one run's folder.
+pub struct RunFolder {
+    pub dir: PathBuf,
+    cells: Vec<(f64, String)>,
+    grid: Vec<(f64, String)>,
+    summary: Vec<String>,
+}
+
+/// Names a run writes (and `--force` may delete).
+fn is_ours(name: &str) -> bool {
+    let frame = |prefix: &str, ext: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(ext))
+            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+    };
+    frame("cells_", ".vtp")
+        || frame("grid_", ".vts")
+        || frame("frame_", ".png")
+        || matches!(
+            name,
+            "cells.pvd" | "grid.pvd" | "summary.csv" | "final.off" | "run.json" | "checkpoint.bin"
+        )
+        || name.ends_with(".tmp")
+}
+
+/// Why a folder cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    #[error(
+        "the output folder {0} is not empty\n  help: add --force to start over (this deletes the earlier run's files), --resume {0} to continue it, or -o to choose another folder"
+    )]
+    NotEmpty(String),
+    #[error("cannot use the output folder {path}: {source}")]
+    Io { path: String, source: io::Error },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> FolderError + '_ {
+    move |source| FolderError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+impl RunFolder {
+    /// A fresh run in `dir`: refused if it holds anything unless `force`, which deletes the
+    /// files an earlier run wrote (and nothing else).
+    pub fn create(dir: &Path, force: bool) -> Result<RunFolder, FolderError> {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let entries: Vec<_> = std::fs::read_dir(dir)
+            .map_err(io_err(dir))?
+            .collect::<Result<_, _>>()
+            .map_err(io_err(dir))?;
+        if !entries.is_empty() {
+            if !force {
+                return Err(FolderError::NotEmpty(dir.display().to_string()));
+            }
+            for e in entries {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if is_ours(&name) {
+                    std::fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
+                }
+            }
+        }
+        // Probe now: an unwritable folder is an error before any step runs.
+        let probe = dir.join(".polymorph-write-test.tmp");
+        std::fs::write(&probe, b"").map_err(io_err(dir))?;
+        std::fs::remove_file(&probe).map_err(io_err(dir))?;
+        Ok(RunFolder {
+            dir: dir.to_path_buf(),
+            cells: Vec::new(),
+            grid: Vec::new(),
+            summary: Vec::new(),
+        })
+    }
+
+    /// The folder of a run to resume at `frame`: the time series and summary keep the frames
+    /// up to and including it.
+    pub fn reopen(dir: &Path, engine: &Engine, frame: u64) -> Result<RunFolder, FolderError> {
+        let mut f = RunFolder {
+            dir: dir.to_path_buf(),
+            cells: Vec::new(),
+            grid: Vec::new(),
+            summary: Vec::new(),
+        };
+        let text = std::fs::read_to_string(dir.join("summary.csv"))
+            .map_err(io_err(&dir.join("summary.csv")))?;
+        let rows: Vec<&str> = text.lines().collect();
+        if rows.len() < frame as usize + 2 {
+            return Err(FolderError::Io {
+                path: dir.join("summary.csv").display().to_string(),
+                source: io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    format!(
+                        "it has fewer rows than the checkpoint's {} frames",
+                        frame + 1
+                    ),
+                ),
+            });
+        }
+        f.summary = rows[1..frame as usize + 2]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let every = engine.ir.time.every;
+        for k in 0..=frame {
+            let t = (k * every) as f64 * engine.ir.time.dt;
+            f.cells.push((t, format!("cells_{k:06}.vtp")));
+            if engine.plan.grid {
+                f.grid.push((t, format!("grid_{k:06}.vts")));
+            }
+        }
+        Ok(f)
+    }
+
+    /// Writes frame `k` of the engine's present state.
+    pub fn write_frame(&mut self, engine: &mut Engine, k: u64) -> io::Result<()> {
+        let t = engine.time;
+        if engine.plan.mechanics {
+            let name = format!("cells_{k:06}.vtp");
+            write_cells(&self.dir.join(&name), engine)?;
+            self.cells.truncate(k as usize);
+            self.cells.push((t, name));
+            let entries: Vec<(f64, &str)> =
+                self.cells.iter().map(|(t, n)| (*t, n.as_str())).collect();
+            write_pvd(&self.dir.join("cells.pvd"), &entries)?;
+        }
+        self.summary.truncate(k as usize);
+        self.summary.push(summary_row(engine));
+        let mut text = summary_header(engine);
+        for r in &self.summary {
+            text.push_str(r);
+            text.push('\n');
+        }
+        write_atomically(&self.dir.join("summary.csv"), text.as_bytes())
+    }
+
+    /// `final.off`: the last state's polygons.
+    pub fn write_final(&self, engine: &Engine) -> io::Result<()> {
+        if !engine.plan.mechanics {
+            return Ok(());
+        }
+        let path = self.dir.join("final.off");
+        crate::io::off::write_off_file(&engine.tissue.to_off(), &path)
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+fn write_cells(path: &Path, engine: &mut Engine) -> io::Result<()> {
+    let neighbours = engine.mechanics.neighbour_counts(&engine.tissue);
+    let t = &engine.tissue;
+    let (ir, layout) = (&engine.ir, &engine.layout);
+    let n = t.cell_count();
+    let mut owned: Vec<(String, Vec<f64>)> = Vec::new();
+    for name in &ir.output.cells {
+        let values: Option<Vec<f64>> = match name.as_str() {
+            "area" | "perimeter" | "type" | "neighbours" => None,
+            "index" => Some((0..n).map(|p| p as f64).collect()),
+            "age" => Some(t.birth_time.iter().map(|b| engine.time - b).collect()),
+            "phase" => Some(t.phase.iter().map(|&p| p as f64).collect()),
+            "target_area" => Some(t.target_area.clone()),
+            other => {
+                if let Some(i) = ir.cell_attrs.iter().position(|a| a.name == other) {
+                    Some(t.columns[layout.attr[i]].clone())
+                } else if let Some(s) = ir.species.iter().position(|s| s.name == other) {
+                    Some(t.columns[layout.conc[s]].clone())
+                } else if let Some(k) = ir.kinetics.iter().position(|k| k.name == other) {
+                    Some(match layout.kinetic[k] {
+                        Some(c) => t.columns[c].clone(),
+                        None => vec![ir.kinetics[k].outside; n],
+                    })
+                } else {
+                    None
+                }
+            }
+        };
+        if let Some(v) = values {
+            owned.push((name.clone(), v));
+        }
+    }
+    let extra: Vec<CellField> = owned
+        .iter()
+        .map(|(name, v)| CellField {
+            name,
+            data: FieldData::F64(v),
+        })
+        .collect();
+    crate::io::cells::write_tissue_vtp(path, t, &neighbours, &extra)
+}
+
+fn summary_header(engine: &Engine) -> String {
+    let mut h = vec!["t".to_string(), "cells".into(), "vertices".into()];
+    if engine.plan.mechanics {
+        for ty in &engine.ir.cell_types {
+            h.push(format!("cells_{ty}"));
+        }
+    }
+    for s in &engine.ir.species {
+        for q in ["total", "min", "max", "mean"] {
+            h.push(format!("{}_{q}", s.name));
+        }
+    }
+    h.join(",") + "\n"
+}
+
+/// One row of `summary.csv`; numbers in Rust's shortest round-trip form, so equal rows mean
+/// equal bits.
+fn summary_row(engine: &Engine) -> String {
+    let t = &engine.tissue;
+    let mut r = vec![
+        format!("{}", engine.time),
+        t.cell_count().to_string(),
+        t.vertex_count().to_string(),
+    ];
+    if engine.plan.mechanics {
+        let mut counts = vec![0usize; engine.ir.cell_types.len()];
+        for &k in &t.cell_type {
+            if let Some(c) = counts.get_mut(k as usize) {
+                *c += 1;
+            }
+        }
+        r.extend(counts.iter().map(|c| c.to_string()));
+    }
+    let cell_area = engine.ir.domain.dx * engine.ir.domain.dy;
+    for f in engine.fields() {
+        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+        for &v in f {
+            sum += v;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        let mean = sum / f.len().max(1) as f64;
+        r.extend(
+            [sum * cell_area, lo, hi, mean]
+                .iter()
+                .map(|v| format!("{v}")),
+        );
+    }
+    r.join(",")
+}

@@ -1,0 +1,177 @@
+//! A whole run: frames, checkpoints and the manifest around the engine's steps.
+
+use super::checkpoint;
+use super::engine::{Engine, NumericalFailure};
+use super::output::{RunFolder, write_atomically};
+use std::io;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// What `run.json` says about how the run was asked for (enough to resume it).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Request {
+    pub model_path: PathBuf,
+    pub model_text: String,
+    /// FNV-1a 64 of the model text, in hex.
+    pub model_hash: String,
+    pub overrides: Vec<(String, f64)>,
+    pub seed: u64,
+    pub end: Option<f64>,
+    pub frames: Option<u64>,
+    pub jit: bool,
+}
+
+pub fn fnv1a64(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("numerical failure: {0}")]
+    Numerical(#[from] NumericalFailure),
+    #[error("cannot write the run's output: {0}")]
+    Io(#[from] io::Error),
+}
+
+/// Called after every frame is written: (engine, frame index).
+pub type Progress<'a> = &'a mut dyn FnMut(&Engine, u64);
+
+/// Steps `engine` to the end, writing frames `first_frame..` into `folder`.
+pub fn run(
+    engine: &mut Engine,
+    folder: &mut RunFolder,
+    request: &Request,
+    first_frame: u64,
+    progress: Progress,
+) -> Result<(), RunError> {
+    let started = Instant::now();
+    let every = engine.ir.time.every;
+    let steps = engine.total_steps();
+    let run_json = folder.dir.join("run.json");
+    let manifest = |engine: &Engine, status: &str| -> io::Result<()> {
+        let json = manifest(engine, request, status, started.elapsed().as_secs_f64());
+        write_atomically(
+            &run_json,
+            serde_json::to_string_pretty(&json)
+                .expect("manifest serialises")
+                .as_bytes(),
+        )
+    };
+    manifest(engine, "running")?;
+    if first_frame == 0 {
+        frame(engine, folder, 0)?;
+        progress(engine, 0);
+    }
+    while engine.step < steps {
+        if let Err(e) = engine.advance() {
+            manifest(engine, &format!("failed: {e}"))?;
+            return Err(e.into());
+        }
+        if engine.step % every == 0 {
+            let k = engine.step / every;
+            frame(engine, folder, k)?;
+            manifest(engine, "running")?;
+            progress(engine, k);
+        }
+    }
+    let clock = Instant::now();
+    folder.write_final(engine)?;
+    engine.timers.output += clock.elapsed();
+    manifest(engine, "finished")?;
+    Ok(())
+}
+
+fn frame(engine: &mut Engine, folder: &mut RunFolder, k: u64) -> io::Result<()> {
+    let clock = Instant::now();
+    folder.write_frame(engine, k)?;
+    checkpoint::write(&folder.dir.join("checkpoint.bin"), engine, k)?;
+    engine.timers.output += clock.elapsed();
+    Ok(())
+}
+
+/// The contents of `run.json`.
+pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> serde_json::Value {
+    let ir = &engine.ir;
+    let params: serde_json::Map<String, serde_json::Value> = ir
+        .params
+        .iter()
+        .zip(&engine.params)
+        .map(|(p, v)| (p.name.clone(), serde_json::json!(v)))
+        .collect();
+    let timings: serde_json::Map<String, serde_json::Value> = engine
+        .timers
+        .entries()
+        .iter()
+        .map(|(n, d)| (n.to_string(), serde_json::json!(d.as_secs_f64())))
+        .collect();
+    serde_json::json!({
+        "polymorph": env!("CARGO_PKG_VERSION"),
+        "status": status,
+        "model": { "name": ir.name, "path": request.model_path, "hash": request.model_hash },
+        "seed": request.seed,
+        "threads": rayon::current_num_threads(),
+        "jit": engine.uses_jit(),
+        "time": { "dt": ir.time.dt, "end": ir.time.end, "steps": ir.time.steps,
+                  "frames": ir.time.frames, "every": ir.time.every },
+        "params": params,
+        "plan": engine.plan.effects,
+        "counters": engine.counters,
+        "step": engine.step,
+        "t": engine.time,
+        "cells": engine.tissue.cell_count(),
+        "wall_seconds": wall,
+        "stage_seconds": timings,
+        "request": request,
+    })
+}
+
+/// Applies `--end` and `--frames` to the model's time settings; the frame spacing must stay a
+/// whole number of steps.
+pub fn apply_time(
+    time: &mut crate::ir::model::Time,
+    end: Option<f64>,
+    frames: Option<u64>,
+) -> Result<(), String> {
+    if let Some(end) = end {
+        if !(end.is_finite() && end > 0.0) {
+            return Err(format!(
+                "--end {end}: the end time must be a positive number"
+            ));
+        }
+        let steps = (end / time.dt).round();
+        if steps < 1.0 || ((steps * time.dt - end) / end).abs() > 1e-9 {
+            return Err(format!(
+                "--end {end} is not a whole number of time steps (dt = {})",
+                time.dt
+            ));
+        }
+        time.steps = steps as u64;
+        time.end = end;
+        if frames.is_none() {
+            // Keep the frame spacing; the last frame is at the end.
+            if time.steps % time.every != 0 {
+                time.every = time.steps.div_ceil(time.frames.max(1)).max(1);
+                while time.steps % time.every != 0 {
+                    time.every -= 1;
+                }
+            }
+            time.frames = time.steps / time.every;
+        }
+    }
+    if let Some(frames) = frames {
+        if frames == 0 || time.steps % frames != 0 {
+            return Err(format!(
+                "--frames {frames} does not divide the {} steps into whole frames",
+                time.steps
+            ));
+        }
+        time.frames = frames;
+        time.every = time.steps / frames;
+    }
+    Ok(())
+}
