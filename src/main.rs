@@ -407,7 +407,7 @@ fn cmd_run(args: RunArgs) -> i32 {
             (request, PathBuf::new())
         }
     };
-    let (_, mut ir) = match load_model(
+    let (source, mut ir) = match load_model(
         &request.model_path,
         Some(&request.model_text),
         &request.overrides,
@@ -418,6 +418,19 @@ fn cmd_run(args: RunArgs) -> i32 {
     if let Err(m) = runner::apply_time(&mut ir.time, request.end, request.frames) {
         eprintln!("error: {m}");
         return exit::USAGE;
+    }
+    // An explicit scheme that would blow up is refused before anything runs.
+    let display = request.model_path.display().to_string();
+    let (summary, stable) = polymorph::report::summary(&ir, &source, &display);
+    if !stable {
+        eprintln!(
+            "error: {display}: this model is numerically unstable as set up; nothing was run"
+        );
+        for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
+            eprintln!("  {}", line.trim());
+        }
+        eprintln!("  help: `polymorph check {display}` shows every stability number");
+        return exit::INVALID;
     }
     let dir = if args.resume.is_some() {
         dir
@@ -431,7 +444,10 @@ fn cmd_run(args: RunArgs) -> i32 {
         Ok(e) => e,
         Err(e) => {
             eprintln!("error: {e}");
-            return exit::INVALID;
+            return match e {
+                polymorph::sim::engine::SetupError::Numerical(_) => exit::NUMERICAL,
+                _ => exit::INVALID,
+            };
         }
     };
     let (mut folder, first) = if args.resume.is_some() {

@@ -471,6 +471,25 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
         };
         let _ = writeln!(o, "  verdict    {verdict}");
     }
+    if !matches!(ir.tissue, Tissue::None) {
+        let mp = crate::mechanics::MechParams::from_model(&ir.mechanics);
+        let (number, ok) = mp.stability_number(ir.time.dt);
+        let _ = writeln!(
+            o,
+            "mechanics  contact number 2 dt sqrt(max(kr, kd)) = {}; limit {}: {}",
+            sig3(number),
+            crate::mechanics::params::MECHANICS_LIMIT,
+            if ok {
+                "ok".to_string()
+            } else {
+                format!(
+                    "UNSTABLE: reduce dt to at most {} (the stiff contact springs need it)",
+                    sig3(mp.stable_dt())
+                )
+            }
+        );
+        stable &= ok;
+    }
     let (grid, tissue, per_vertex) = memory_estimate(ir);
     let _ = writeln!(
         o,

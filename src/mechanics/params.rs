@@ -78,11 +78,26 @@ impl MechParams {
             min_area: m.get("min_area"),
         }
     }
+    /// The explicit mechanics' stability number 2 dt sqrt(max(kr, kd)) and whether it is within
+    /// [`MECHANICS_LIMIT`]. Semi-implicit Euler on x'' = -w^2 x is stable for w dt < 2; a vertex
+    /// pressed against an edge feels up to about 2 kr through the edge's reaction and two
+    /// contacts at once, so w^2 <= 4 kr (walls likewise with kd).
+    pub fn stability_number(&self, dt: f64) -> (f64, bool) {
+        let n = 2.0 * dt * self.kr.max(self.kd).sqrt();
+        (n, n <= MECHANICS_LIMIT)
+    }
+    /// The largest stable time step by [`MechParams::stability_number`].
+    pub fn stable_dt(&self) -> f64 {
+        MECHANICS_LIMIT / (2.0 * self.kr.max(self.kd).sqrt())
+    }
     /// Interaction range h + sh + ss.
     pub fn drmax(&self) -> f64 {
         self.h + self.sh + self.ss
     }
 }
+
+/// The limit of [`MechParams::stability_number`].
+pub const MECHANICS_LIMIT: f64 = 2.0;
 
 /// A per-cell value: one number for all cells, or one per cell.
 #[derive(Debug, Clone, Copy)]

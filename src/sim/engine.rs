@@ -58,7 +58,7 @@ impl StageTimers {
 
 /// A value that is not a finite number: the run stops.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{quantity} is {value} at step {step} (t = {time}) {place}")]
+#[error("{quantity} is {value} at step {step} (t = {}) {place}", tidy(*time))]
 pub struct NumericalFailure {
     pub quantity: String,
     pub value: f64,
@@ -76,6 +76,8 @@ pub enum SetupError {
     Jit(#[from] crate::jit::codegen::JitError),
     #[error("{0}")]
     Unsupported(String),
+    #[error("numerical failure at the start: {0}")]
+    Numerical(NumericalFailure),
 }
 
 /// Everything a run is, at one instant.
@@ -172,7 +174,7 @@ impl Engine {
             counters: Counters::default(),
             timers: StageTimers::default(),
         };
-        e.couple();
+        e.couple().map_err(SetupError::Numerical)?;
         Ok(e)
     }
 
@@ -215,13 +217,36 @@ impl Engine {
     }
 
     /// The stages after mechanics: scatter, chemistry, gather, cell rules.
-    fn couple(&mut self) {
+    fn couple(&mut self) -> Result<(), NumericalFailure> {
         if self.plan.cell_rules {
             let clock = Instant::now();
             self.cell_rules();
             self.counters.cell_rules += 1;
             self.timers.rules += clock.elapsed();
+            self.check_rules()?;
         }
+        Ok(())
+    }
+
+    /// A rule that gives NaN or infinity stops the run at the cell where it happened.
+    fn check_rules(&self) -> Result<(), NumericalFailure> {
+        let t = &self.tissue;
+        for (name, col) in &self.layout.rule {
+            if let Some(p) = t.columns[*col].iter().position(|v| !v.is_finite()) {
+                let (cx, cy) = t.centroid(p);
+                return Err(NumericalFailure {
+                    quantity: format!("the rule value `{name}`"),
+                    value: t.columns[*col][p],
+                    step: self.step,
+                    time: self.time,
+                    place: format!(
+                        "in cell {p} (birth id {}, centroid ({cx:.4}, {cy:.4}))",
+                        t.birth_id[p]
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// One whole step.
@@ -230,6 +255,7 @@ impl Engine {
         if self.plan.mechanics {
             let clock = Instant::now();
             let pair_calls = AtomicU64::new(0);
+            let first_id = self.tissue.next_birth_id;
             let inputs = self.step_inputs();
             let (mut adhesion, mut friction) = (PairStore::default(), PairStore::default());
             let pairs = PairContext {
@@ -251,9 +277,15 @@ impl Engine {
                 &self.streams,
             );
             // Daughter 1 keeps the mother's draws; daughter 2 draws its own (physics.md s. 4).
-            for &(_, q) in &events.divisions {
-                self.layout
-                    .draw_cell(&self.ir, &mut self.tissue, q, &self.streams);
+            // A division gives daughter 1 the next birth id and daughter 2 the one after, so
+            // daughters 2 are the odd offsets from the ids before the step (indices from the
+            // step's report may be shifted by a removal after the division).
+            for p in 0..self.tissue.cell_count() {
+                let id = self.tissue.birth_id[p];
+                if id >= first_id && (id - first_id) % 2 == 1 {
+                    self.layout
+                        .draw_cell(&self.ir, &mut self.tissue, p, &self.streams);
+                }
             }
             self.counters.mechanics += 1;
             self.counters.divisions += events.divisions.len() as u64;
@@ -267,7 +299,7 @@ impl Engine {
         if self.plan.mechanics {
             self.check_tissue()?;
         }
-        self.couple();
+        self.couple()?;
         if self.plan.events {
             let clock = Instant::now();
             self.events();
@@ -664,5 +696,16 @@ impl<'a> PairContext<'a> {
         };
         store.call = Some(Box::new(f));
         PairField::Fn(store.call.as_deref().expect("just set"))
+    }
+}
+
+/// A time for people: at most 12 decimals, without the trailing zeros that step * dt leaves.
+pub fn tidy(t: f64) -> String {
+    let s = format!("{t:.12}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.to_string()
     }
 }

@@ -226,7 +226,7 @@ fn summary_header(engine: &Engine) -> String {
 fn summary_row(engine: &Engine) -> String {
     let t = &engine.tissue;
     let mut r = vec![
-        format!("{}", engine.time),
+        super::engine::tidy(engine.time),
         t.cell_count().to_string(),
         t.vertex_count().to_string(),
     ];

@@ -1,0 +1,313 @@
+//! `polymorph run` end to end: resume after a kill, thread-count independence, the plan's
+//! counters, and every failure's exit code and message.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_polymorph"))
+}
+
+fn model(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/run_models")
+        .join(name)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pm-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin()
+        .arg("run")
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn read(dir: &Path, file: &str) -> Vec<u8> {
+    std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{}/{file}: {e}", dir.display()))
+}
+
+fn rows(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("summary.csv"))
+        .map(|s| s.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_run_killed_mid_way_and_resumed_matches_a_straight_run() {
+    let sheet = model("sheet.pm");
+    let straight = scratch("straight");
+    let o = run(&[
+        sheet.to_str().unwrap(),
+        "-o",
+        straight.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(rows(&straight), 41);
+
+    let killed = scratch("killed");
+    let mut child = bin()
+        .args([
+            "run",
+            sheet.to_str().unwrap(),
+            "-o",
+            killed.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    // Frames 0..=21 written: 22 rows.
+    while rows(&killed) < 22 {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the run is too slow"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at = rows(&killed);
+    assert!(
+        (22..=31).contains(&at),
+        "killed during frames 21-30, at {at} rows"
+    );
+    assert!(!killed.join("final.off").exists(), "killed before the end");
+
+    let o = run(&["--resume", killed.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["summary.csv", "cells_000040.vtp", "final.off", "cells.pvd"] {
+        assert!(
+            read(&straight, f) == read(&killed, f),
+            "{f} differs after resuming"
+        );
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_files() {
+    let sheet = model("sheet.pm");
+    let dirs: Vec<PathBuf> = ["1", "2"]
+        .iter()
+        .map(|n| {
+            let d = scratch(&format!("threads{n}"));
+            let o = run(&[
+                sheet.to_str().unwrap(),
+                "-o",
+                d.to_str().unwrap(),
+                "--threads",
+                n,
+                "--quiet",
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            d
+        })
+        .collect();
+    for f in ["summary.csv", "cells_000040.vtp", "final.off"] {
+        assert!(read(&dirs[0], f) == read(&dirs[1], f), "{f} differs");
+    }
+}
+
+#[test]
+fn a_scene_without_species_runs_no_grid_code() {
+    let d = scratch("plan");
+    let o = run(&[
+        model("sheet.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
+    let c = &json["counters"];
+    assert_eq!(c["steps"], 2000);
+    assert_eq!(c["mechanics"], 2000);
+    for stage in ["scatter", "velocity", "chemistry", "gather"] {
+        assert_eq!(c[stage], 0, "{stage} ran");
+    }
+    // Rules once at the start and after every step; the removal event once.
+    assert_eq!(c["cell_rules"], 2001);
+    assert_eq!(c["events_fired"], 1);
+    assert_eq!(json["status"], "finished");
+    let grid = json["plan"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == "grid")
+        .unwrap();
+    assert_eq!(grid["on"], false);
+    assert!(!d.join("grid.pvd").exists());
+}
+
+#[test]
+fn a_non_empty_folder_needs_force_and_force_keeps_other_files() {
+    let d = scratch("nonempty");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("notes.txt"), "mine").unwrap();
+    let m = model("sheet.pm");
+    let args = [
+        m.to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--end",
+        "0.01",
+        "--quiet",
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(4));
+    let e = stderr(&o);
+    assert!(
+        e.contains("is not empty") && e.contains("--force") && e.contains("--resume"),
+        "{e}"
+    );
+    let o = run(&[&args[..], &["--force"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(d.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(
+        rows(&d),
+        3,
+        "--end 0.01 keeps the frame spacing: frames at 0, 0.005, 0.01"
+    );
+}
+
+#[test]
+fn an_unwritable_folder_is_an_io_error() {
+    let d = scratch("file");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("plain");
+    std::fs::write(&file, "x").unwrap();
+    let out = file.join("sub");
+    let o = run(&[
+        model("sheet.pm").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4));
+    let e = stderr(&o);
+    assert!(
+        e.contains("cannot use the output folder") && e.contains("plain"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_inputs_exit_with_their_codes() {
+    let d = scratch("bad");
+    let o = run(&[
+        model("missing.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(!d.exists(), "nothing is created for an invalid model");
+
+    let sheet = model("sheet.pm");
+    let o = run(&[
+        sheet.to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--set",
+        "Q=1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("`Q`"), "{}", stderr(&o));
+    let o = run(&[
+        sheet.to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--set",
+        "T=abc",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a number"), "{}", stderr(&o));
+    let o = run(&[
+        sheet.to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--frames",
+        "7",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--frames 7"), "{}", stderr(&o));
+    let o = run(&["--resume", d.join("nowhere").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(4));
+    assert!(stderr(&o).contains("cannot resume"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_unstable_time_step_is_refused_before_running() {
+    let d = scratch("unstable");
+    let o = run(&[
+        model("sheet.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--set",
+        "DT=5e-4",
+        "--set",
+        "T=0.2",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("numerically unstable") && e.contains("mechanics"),
+        "{e}"
+    );
+    assert!(e.contains("reduce dt to at most 0.000316"), "{e}");
+    assert!(!d.exists(), "nothing was run");
+}
+
+#[test]
+fn a_nan_stops_the_run_with_exit_3_and_keeps_the_frames_before_it() {
+    let d = scratch("nan");
+    let o = run(&[
+        model("nan.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains("acceleration.x")
+            && e.contains("NaN")
+            && e.contains("step 26")
+            && e.contains("t = 0.0026")
+            && e.contains("cell 0"),
+        "{e}"
+    );
+    // Frames 0, 1, 2 (t = 0, 0.001, 0.002) were written before the failure and are whole.
+    assert_eq!(rows(&d), 3);
+    let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
+    for (k, line) in summary.lines().skip(1).enumerate() {
+        let cells: usize = line.split(',').nth(1).unwrap().parse().unwrap();
+        let vtp = String::from_utf8(read(&d, &format!("cells_{k:06}.vtp"))).unwrap();
+        assert!(vtp.trim_end().ends_with("</VTKFile>"), "frame {k} is whole");
+        assert!(
+            vtp.contains(&format!("NumberOfPolys=\"{cells}\"")),
+            "frame {k}: {cells} cells"
+        );
+    }
+    assert!(!d.join("cells_000003.vtp").exists());
+    let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
+    assert!(json["status"].as_str().unwrap().starts_with("failed:"));
+}
