@@ -47,6 +47,38 @@ enum Command {
     },
     /// Run a model: frames, summary and checkpoints into an output folder.
     Run(RunArgs),
+    /// Print a rounded per-frame summary of a (short) run, or compare it with a stored one.
+    Snapshot(SnapshotArgs),
+}
+
+#[derive(clap::Args)]
+struct SnapshotArgs {
+    /// The model file (.pm).
+    model: PathBuf,
+    /// End time instead of the model's (keep snapshots short).
+    #[arg(long)]
+    end: Option<f64>,
+    /// Number of frames instead of the model's.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Override a param: --set NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    set: Vec<(String, f64)>,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads; the snapshot does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Use the reference interpreter instead of compiling the kernels.
+    #[arg(long)]
+    no_jit: bool,
+    /// Compare with a stored snapshot: a unified diff and exit 1 if they differ.
+    #[arg(long, value_name = "FILE", conflicts_with = "update")]
+    check: Option<PathBuf>,
+    /// Write the snapshot to FILE.
+    #[arg(long, value_name = "FILE")]
+    update: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -134,6 +166,7 @@ fn main() -> ExitCode {
             timings,
         } => cmd_check(model, set, ir, !no_jit, timings),
         Command::Run(args) => cmd_run(args),
+        Command::Snapshot(args) => cmd_snapshot(args),
     };
     ExitCode::from(code as u8)
 }
@@ -332,18 +365,8 @@ fn cmd_run(args: RunArgs) -> i32 {
     use polymorph::sim::engine::Engine;
     use polymorph::sim::output::RunFolder;
     use polymorph::sim::run::{self as runner, Request, RunError};
-    if let Some(n) = args.threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
-            return exit::USAGE;
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            eprintln!("error: cannot start {n} threads: {e}");
-            return exit::USAGE;
-        }
+    if let Err(c) = set_threads(args.threads) {
+        return c;
     }
     // The request: from the command line, or from the folder being resumed.
     let (request, dir) = match &args.resume {
@@ -385,70 +408,31 @@ fn cmd_run(args: RunArgs) -> i32 {
         }
         None => {
             let model = args.model.clone().expect("clap requires MODEL");
-            let text = match std::fs::read_to_string(&model) {
-                Ok(t) => t,
-                Err(_) => {
-                    // check_file reports it in the model's terms.
-                    return load_model(&model, None, &args.set)
-                        .err()
-                        .unwrap_or(exit::INVALID);
-                }
-            };
-            let request = Request {
-                model_hash: runner::fnv1a64(text.as_bytes()),
-                model_text: text,
-                model_path: model,
-                overrides: args.set.clone(),
-                seed: args.seed,
-                end: args.end,
-                frames: args.frames,
-                jit: !args.no_jit,
+            let request = match request_for(
+                &model,
+                &args.set,
+                args.seed,
+                args.end,
+                args.frames,
+                !args.no_jit,
+            ) {
+                Ok(r) => r,
+                Err(c) => return c,
             };
             (request, PathBuf::new())
         }
     };
-    let (source, mut ir) = match load_model(
-        &request.model_path,
-        Some(&request.model_text),
-        &request.overrides,
-    ) {
-        Ok(x) => x,
+    let mut engine = match prepare(&request) {
+        Ok(e) => e,
         Err(code) => return code,
     };
-    if let Err(m) = runner::apply_time(&mut ir.time, request.end, request.frames) {
-        eprintln!("error: {m}");
-        return exit::USAGE;
-    }
-    // An explicit scheme that would blow up is refused before anything runs.
-    let display = request.model_path.display().to_string();
-    let (summary, stable) = polymorph::report::summary(&ir, &source, &display);
-    if !stable {
-        eprintln!(
-            "error: {display}: this model is numerically unstable as set up; nothing was run"
-        );
-        for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
-            eprintln!("  {}", line.trim());
-        }
-        eprintln!("  help: `polymorph check {display}` shows every stability number");
-        return exit::INVALID;
-    }
+    let name = engine.ir.name.clone();
     let dir = if args.resume.is_some() {
         dir
     } else {
         args.out
             .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(&ir.name))
-    };
-    let name = ir.name.clone();
-    let mut engine = match Engine::new(ir, request.seed, request.jit) {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return match e {
-                polymorph::sim::engine::SetupError::Numerical(_) => exit::NUMERICAL,
-                _ => exit::INVALID,
-            };
-        }
+            .unwrap_or_else(|| PathBuf::from("out").join(&name))
     };
     let (mut folder, first) = if args.resume.is_some() {
         let r = match checkpoint::read(&dir.join("checkpoint.bin"), &mut engine) {
@@ -540,4 +524,149 @@ fn cmd_run(args: RunArgs) -> i32 {
             exit::IO
         }
     }
+}
+
+/// The checked model, with the time overrides, the stability guard and the engine made.
+fn prepare(request: &polymorph::sim::run::Request) -> Result<polymorph::sim::engine::Engine, i32> {
+    use polymorph::sim::engine::{Engine, SetupError};
+    let (source, mut ir) = load_model(
+        &request.model_path,
+        Some(&request.model_text),
+        &request.overrides,
+    )?;
+    if let Err(m) = polymorph::sim::run::apply_time(&mut ir.time, request.end, request.frames) {
+        eprintln!("error: {m}");
+        return Err(exit::USAGE);
+    }
+    // An explicit scheme that would blow up is refused before anything runs.
+    let display = request.model_path.display().to_string();
+    let (summary, stable) = polymorph::report::summary(&ir, &source, &display);
+    if !stable {
+        eprintln!(
+            "error: {display}: this model is numerically unstable as set up; nothing was run"
+        );
+        for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
+            eprintln!("  {}", line.trim());
+        }
+        eprintln!("  help: `polymorph check {display}` shows every stability number");
+        return Err(exit::INVALID);
+    }
+    Engine::new(ir, request.seed, request.jit).map_err(|e| {
+        eprintln!("error: {e}");
+        match e {
+            SetupError::Numerical(_) => exit::NUMERICAL,
+            _ => exit::INVALID,
+        }
+    })
+}
+
+/// A fresh request from the command line (the model file is read here).
+fn request_for(
+    model: &std::path::Path,
+    set: &[(String, f64)],
+    seed: u64,
+    end: Option<f64>,
+    frames: Option<u64>,
+    jit: bool,
+) -> Result<polymorph::sim::run::Request, i32> {
+    let text = match std::fs::read_to_string(model) {
+        Ok(t) => t,
+        // check_file reports it in the model's terms.
+        Err(_) => return Err(load_model(model, None, set).err().unwrap_or(exit::INVALID)),
+    };
+    Ok(polymorph::sim::run::Request {
+        model_hash: polymorph::sim::run::fnv1a64(text.as_bytes()),
+        model_text: text,
+        model_path: model.to_path_buf(),
+        overrides: set.to_vec(),
+        seed,
+        end,
+        frames,
+        jit,
+    })
+}
+
+fn set_threads(threads: Option<usize>) -> Result<(), i32> {
+    if let Some(n) = threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return Err(exit::USAGE);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return Err(exit::USAGE);
+        }
+    }
+    Ok(())
+}
+
+fn cmd_snapshot(args: SnapshotArgs) -> i32 {
+    if let Err(c) = set_threads(args.threads) {
+        return c;
+    }
+    let request = match request_for(
+        &args.model,
+        &args.set,
+        args.seed,
+        args.end,
+        args.frames,
+        !args.no_jit,
+    ) {
+        Ok(r) => r,
+        Err(c) => return c,
+    };
+    let mut engine = match prepare(&request) {
+        Ok(e) => e,
+        Err(c) => return c,
+    };
+    let text = match polymorph::sim::snapshot::snapshot(&mut engine) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: the run stopped: {e}");
+            return exit::NUMERICAL;
+        }
+    };
+    if let Some(path) = &args.update {
+        if let Err(e) = polymorph::sim::output::write_atomically(path, text.as_bytes()) {
+            eprintln!("error: cannot write the snapshot {}: {e}", path.display());
+            return exit::IO;
+        }
+        eprintln!("snapshot written to {}", path.display());
+        return exit::OK;
+    }
+    if let Some(path) = &args.check {
+        let stored = match std::fs::read_to_string(path) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!(
+                    "error: cannot read the stored snapshot {}: {e}\n  help: create it with --update {}",
+                    path.display(),
+                    path.display()
+                );
+                return exit::IO;
+            }
+        };
+        if stored == text {
+            eprintln!("snapshot matches {}", path.display());
+            return exit::OK;
+        }
+        let diff = similar::TextDiff::from_lines(&stored, &text);
+        emit(
+            &diff
+                .unified_diff()
+                .header(&path.display().to_string(), "this run")
+                .to_string(),
+        );
+        eprintln!(
+            "error: the snapshot differs from {} (- stored, + this run)\n  help: if the change is intended, rewrite it with --update {}",
+            path.display(),
+            path.display()
+        );
+        return exit::INVALID;
+    }
+    emit(&text);
+    exit::OK
 }

@@ -311,3 +311,62 @@ fn a_nan_stops_the_run_with_exit_3_and_keeps_the_frames_before_it() {
     let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
     assert!(json["status"].as_str().unwrap().starts_with("failed:"));
 }
+
+fn snapshot(args: &[&str]) -> Output {
+    bin()
+        .arg("snapshot")
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+#[test]
+fn snapshot_update_check_and_diff() {
+    let d = scratch("snap");
+    std::fs::create_dir_all(&d).unwrap();
+    let stored = d.join("sheet.snap");
+    let m = model("sheet.pm");
+    let m = m.to_str().unwrap();
+    let s = stored.to_str().unwrap();
+    let o = snapshot(&[m, "--end", "0.02", "--update", s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&stored).unwrap();
+    assert!(
+        text.starts_with("# polymorph snapshot of model sheet: seed 1"),
+        "{text}"
+    );
+    assert_eq!(
+        text.lines().count(),
+        1 + 5,
+        "a header and frames at 0, 0.005, ..., 0.02"
+    );
+    assert!(text.contains("t=0 cells=20 a=10 b=10\n"), "{text}");
+    // The same run on another thread count matches.
+    let o = snapshot(&[m, "--end", "0.02", "--threads", "1", "--check", s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A changed stored line is reported as a unified diff and exit 1.
+    let changed = text.replacen("t=0 cells=20", "t=0 cells=21", 1);
+    std::fs::write(&stored, &changed).unwrap();
+    let o = snapshot(&[m, "--end", "0.02", "--check", s]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("-t=0 cells=21 a=10 b=10") && out.contains("+t=0 cells=20 a=10 b=10"),
+        "{out}"
+    );
+    assert!(stderr(&o).contains("--update"), "{}", stderr(&o));
+    // Without a stored file: an I/O error that says how to make one.
+    let o = snapshot(&[
+        m,
+        "--end",
+        "0.02",
+        "--check",
+        d.join("none.snap").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4));
+    assert!(
+        stderr(&o).contains("create it with --update"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -1,0 +1,67 @@
+//! `polymorph snapshot`: a short run summarised in rounded, line-based text that a modeller
+//! can keep next to the model and compare in review (per frame: cell counts per type, species
+//! totals and extrema to 6 significant digits).
+
+use super::engine::{Engine, NumericalFailure, tidy};
+
+/// `v` to 6 significant digits, printed in Rust's shortest form.
+pub fn sig6(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{}", if v == 0.0 { 0.0 } else { v });
+    }
+    let r: f64 = format!("{v:.5e}").parse().expect("a number");
+    format!("{r}")
+}
+
+/// One frame's line.
+pub fn frame_line(e: &Engine) -> String {
+    let mut parts = vec![format!("t={}", tidy(e.time))];
+    if e.plan.mechanics {
+        let t = &e.tissue;
+        parts.push(format!("cells={}", t.cell_count()));
+        for (k, name) in e.ir.cell_types.iter().enumerate() {
+            let n = t.cell_type.iter().filter(|&&c| c as usize == k).count();
+            parts.push(format!("{name}={n}"));
+        }
+    }
+    let area = e.ir.domain.dx * e.ir.domain.dy;
+    for (s, f) in e.ir.species.iter().zip(e.fields()) {
+        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+        for &v in f {
+            sum += v;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        parts.push(format!(
+            "{}: total={} min={} max={}",
+            s.name,
+            sig6(sum * area),
+            sig6(lo),
+            sig6(hi)
+        ));
+    }
+    parts.join(" ")
+}
+
+/// Runs `e` to its end and returns the snapshot text.
+pub fn snapshot(e: &mut Engine) -> Result<String, NumericalFailure> {
+    let every = e.ir.time.every;
+    let mut out = format!(
+        "# polymorph snapshot of model {}: seed {}, dt {}, end {}, {} frames\n",
+        e.ir.name,
+        e.streams.seed,
+        e.ir.time.dt,
+        tidy(e.ir.time.end),
+        e.ir.time.frames
+    );
+    out.push_str(&frame_line(e));
+    out.push('\n');
+    while e.step < e.total_steps() {
+        e.advance()?;
+        if e.step % every == 0 {
+            out.push_str(&frame_line(e));
+            out.push('\n');
+        }
+    }
+    Ok(out)
+}
