@@ -1,2 +1,625 @@
 //! Chemistry on the grid (physics.md section 5): species fields, diffusion, advection,
 //! reactions, boundaries, time schemes and the stability guard.
+//!
+//! The grid solver for
+//!
+//! ```text
+//! dc/dt = div(D grad c) (with alpha D on y faces) - div(v c) + R(c, t)
+//! ```
+//!
+//! on a uniform rectangular grid of `nx x ny` nodes, node (i, j) at x0 + i dx, y0 + j dy and at
+//! index j * nx + i. Boundary nodes are grid nodes on the domain edge: a Dirichlet side fixes
+//! them, a Neumann or zero-flux side mirrors the neighbour across the edge (ghost node
+//! c_{-1} = c_1 + 2 h g, g the outward normal derivative). Each species is one contiguous
+//! `Vec<f64>`. See `docs/chemistry.md` for the discretisation, the splitting and the orders.
+//!
+//! The engine owns a [`Chemistry`], hands it the per-step inputs ([`StepInputs`]: borrowed
+//! diffusivities, decay rates, boundary values, velocities) and a [`Reactions`] implementation
+//! (the JIT node kernel), and calls [`Chemistry::step`] or [`Chemistry::advance`].
+
+pub mod advection;
+mod explicit;
+mod implicit;
+mod operator;
+pub mod stability;
+
+use crate::ir::model::{
+    AdvectionScheme, DiffusionForm, DiffusionScheme, Domain, Numerics, ReactionScheme, Side,
+};
+use rayon::prelude::*;
+pub use stability::{SpeciesBounds, StabilityError};
+
+/// The node lattice. Nodes lie on the domain edges: x runs from x0 to x0 + (nx - 1) dx.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub nx: usize,
+    pub ny: usize,
+    pub x0: f64,
+    pub y0: f64,
+    pub dx: f64,
+    pub dy: f64,
+}
+
+impl Grid {
+    pub fn new(
+        nx: usize,
+        ny: usize,
+        x0: f64,
+        y0: f64,
+        dx: f64,
+        dy: f64,
+    ) -> Result<Grid, ChemistryError> {
+        if nx < 3 || ny < 3 {
+            return Err(ChemistryError::Input(format!(
+                "grid of {nx} x {ny} nodes: the solver needs at least 3 nodes in each direction"
+            )));
+        }
+        for (name, h) in [("dx", dx), ("dy", dy)] {
+            if !(h > 0.0 && h.is_finite()) {
+                return Err(ChemistryError::Input(format!(
+                    "grid spacing {name} = {h} must be positive and finite"
+                )));
+            }
+        }
+        if !(x0.is_finite() && y0.is_finite()) {
+            return Err(ChemistryError::Input(format!(
+                "grid origin ({x0}, {y0}) must be finite"
+            )));
+        }
+        Ok(Grid {
+            nx,
+            ny,
+            x0,
+            y0,
+            dx,
+            dy,
+        })
+    }
+
+    /// The grid of a checked model's domain.
+    pub fn from_domain(d: &Domain) -> Result<Grid, ChemistryError> {
+        Grid::new(d.nx, d.ny, d.x0, d.y0, d.dx, d.dy)
+    }
+
+    pub fn nodes(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        j * self.nx + i
+    }
+
+    pub fn x(&self, i: usize) -> f64 {
+        self.x0 + i as f64 * self.dx
+    }
+
+    pub fn y(&self, j: usize) -> f64 {
+        self.y0 + j as f64 * self.dy
+    }
+
+    /// Area of node (i, j)'s control volume: dx dy inside, half on an edge, a quarter in a
+    /// corner. The conservative scheme conserves the sum of c times these weights.
+    pub fn node_area(&self, i: usize, j: usize) -> f64 {
+        let wx = if i == 0 || i == self.nx - 1 { 0.5 } else { 1.0 };
+        let wy = if j == 0 || j == self.ny - 1 { 0.5 } else { 1.0 };
+        wx * wy * self.dx * self.dy
+    }
+
+    /// Number of nodes along a side (ny for west and east, nx for south and north).
+    pub fn side_len(&self, side: Side) -> usize {
+        match side {
+            Side::West | Side::East => self.ny,
+            Side::South | Side::North => self.nx,
+        }
+    }
+}
+
+/// A coefficient over the grid: one number, or one value per node (index j * nx + i).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NodeValues<'a> {
+    Uniform(f64),
+    PerNode(&'a [f64]),
+}
+
+impl NodeValues<'_> {
+    #[inline(always)]
+    pub fn at(&self, p: usize) -> f64 {
+        match self {
+            NodeValues::Uniform(v) => *v,
+            NodeValues::PerNode(a) => a[p],
+        }
+    }
+
+    /// The largest value (for the stability guard).
+    pub fn max(&self) -> f64 {
+        match self {
+            NodeValues::Uniform(v) => *v,
+            NodeValues::PerNode(a) => a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+/// The condition on one side for one species; values run along the side (south to north on
+/// west and east, west to east on south and north).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BoundaryCondition<'a> {
+    ZeroFlux,
+    /// The node values on the side.
+    Dirichlet(&'a [f64]),
+    /// The outward normal derivative dc/dn at each node of the side.
+    Neumann(&'a [f64]),
+}
+
+/// What one species needs for a step.
+#[derive(Debug, Clone, Copy)]
+pub struct SpeciesInputs<'a> {
+    pub diffusivity: NodeValues<'a>,
+    /// alpha: the y faces carry alpha D.
+    pub anisotropy: f64,
+    /// Linear decay rate k used by the exponential reaction update (R itself includes -k c).
+    pub decay: NodeValues<'a>,
+    /// Indexed by [`Side`] order: west, east, south, north.
+    pub boundaries: [BoundaryCondition<'a>; 4],
+    /// Whether -div(v c) applies to this species.
+    pub advected: bool,
+}
+
+impl<'a> SpeciesInputs<'a> {
+    /// Uniform isotropic diffusion, zero flux everywhere, no decay, no advection.
+    pub fn uniform(diffusivity: f64) -> SpeciesInputs<'a> {
+        SpeciesInputs {
+            diffusivity: NodeValues::Uniform(diffusivity),
+            anisotropy: 1.0,
+            decay: NodeValues::Uniform(0.0),
+            boundaries: [BoundaryCondition::ZeroFlux; 4],
+            advected: false,
+        }
+    }
+
+    pub fn boundary(&self, side: Side) -> BoundaryCondition<'a> {
+        self.boundaries[side as usize]
+    }
+}
+
+/// Node velocities (index j * nx + i), for advection.
+#[derive(Debug, Clone, Copy)]
+pub struct Velocity<'a> {
+    pub vx: &'a [f64],
+    pub vy: &'a [f64],
+}
+
+/// Everything a step reads besides the concentrations.
+#[derive(Debug, Clone)]
+pub struct StepInputs<'a> {
+    pub species: Vec<SpeciesInputs<'a>>,
+    pub velocity: Option<Velocity<'a>>,
+}
+
+/// Reaction rates R_s, supplied by the caller (the engine's JIT node kernel, or plain Rust).
+///
+/// Called in parallel on disjoint blocks of whole rows: `c[s]` holds species s at the nodes
+/// `first .. first + c[s].len()` at time `t`, and `out[s]` (same length) receives R_s there.
+/// The rate at a node may depend only on that node, so any blocking gives the same result.
+pub trait Reactions: Sync {
+    fn rates(&self, t: f64, first: usize, c: &[&[f64]], out: &mut [&mut [f64]]);
+}
+
+impl<F: Fn(f64, usize, &[&[f64]], &mut [&mut [f64]]) + Sync> Reactions for F {
+    fn rates(&self, t: f64, first: usize, c: &[&[f64]], out: &mut [&mut [f64]]) {
+        self(t, first, c, out)
+    }
+}
+
+/// The schemes of a run (the model's `numerics`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Schemes {
+    pub diffusion: DiffusionScheme,
+    pub form: DiffusionForm,
+    pub advection: AdvectionScheme,
+    pub reaction: ReactionScheme,
+}
+
+impl Schemes {
+    pub fn from_numerics(n: &Numerics) -> Schemes {
+        Schemes {
+            diffusion: n.diffusion,
+            form: n.diffusion_form,
+            advection: n.advection,
+            reaction: n.reaction,
+        }
+    }
+}
+
+impl Default for Schemes {
+    fn default() -> Schemes {
+        Schemes {
+            diffusion: DiffusionScheme::Explicit,
+            form: DiffusionForm::Conservative,
+            advection: AdvectionScheme::VanLeer,
+            reaction: ReactionScheme::Explicit,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ChemistryError {
+    /// Inputs that do not fit the grid or the species (what and where in the message).
+    #[error("chemistry: {0}")]
+    Input(String),
+    #[error(transparent)]
+    Unstable(#[from] StabilityError),
+    /// A NaN or infinity appeared.
+    #[error(
+        "chemistry: species {species} became {value} at node ({i}, {j}) (x = {x}, y = {y}) at t = {t}"
+    )]
+    NonFinite {
+        species: usize,
+        i: usize,
+        j: usize,
+        x: f64,
+        y: f64,
+        t: f64,
+        value: f64,
+    },
+}
+
+/// Nodes per parallel block: a block's reaction rates stay in cache while its rows update.
+const BLOCK_NODES: usize = 4096;
+
+/// The grid solver's state: one contiguous field per species and the time.
+#[derive(Debug, Clone)]
+pub struct Chemistry {
+    grid: Grid,
+    schemes: Schemes,
+    conc: Vec<Vec<f64>>,
+    next: Vec<Vec<f64>>,
+    /// ADI's half-step sources (dt/2) S, one field per species.
+    sources: Vec<Vec<f64>>,
+    time: f64,
+}
+
+impl Chemistry {
+    /// `species` fields of zeros at t = 0.
+    pub fn new(grid: Grid, schemes: Schemes, species: usize) -> Chemistry {
+        Chemistry {
+            grid,
+            schemes,
+            conc: vec![vec![0.0; grid.nodes()]; species],
+            next: vec![vec![0.0; grid.nodes()]; species],
+            sources: vec![vec![0.0; grid.nodes()]; species],
+            time: 0.0,
+        }
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    pub fn schemes(&self) -> Schemes {
+        self.schemes
+    }
+
+    pub fn species(&self) -> usize {
+        self.conc.len()
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    pub fn concentration(&self, s: usize) -> &[f64] {
+        &self.conc[s]
+    }
+
+    pub fn concentration_mut(&mut self, s: usize) -> &mut [f64] {
+        &mut self.conc[s]
+    }
+
+    /// Sets species s from f(x, y).
+    pub fn fill(&mut self, s: usize, f: impl Fn(f64, f64) -> f64) {
+        let g = self.grid;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                self.conc[s][g.index(i, j)] = f(g.x(i), g.y(j));
+            }
+        }
+    }
+
+    /// Total amount of species s: the sum of c times the node areas (trapezoidal rule).
+    pub fn mass(&self, s: usize) -> f64 {
+        let g = &self.grid;
+        let mut total = 0.0;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                total += self.conc[s][g.index(i, j)] * g.node_area(i, j);
+            }
+        }
+        total
+    }
+
+    /// The largest D, |v| and decay rate of each species in these inputs, named by `names`.
+    pub fn bounds(&self, names: &[&str], inputs: &StepInputs) -> Vec<SpeciesBounds> {
+        let speed = inputs.velocity.map_or(0.0, |v| {
+            v.vx.iter()
+                .zip(v.vy)
+                .map(|(a, b)| a.hypot(*b))
+                .fold(0.0, f64::max)
+        });
+        inputs
+            .species
+            .iter()
+            .enumerate()
+            .map(|(s, sp)| SpeciesBounds {
+                species: names
+                    .get(s)
+                    .map_or_else(|| format!("species {s}"), |n| n.to_string()),
+                d_max: sp.diffusivity.max(),
+                anisotropy: sp.anisotropy,
+                speed_max: if sp.advected { speed } else { 0.0 },
+                decay_max: sp.decay.max().max(0.0),
+            })
+            .collect()
+    }
+
+    /// The stability guard before stepping with dt: the number of equal sub-steps per dt
+    /// (1 when dt is stable; more only with `substep`), or the limit that dt breaks.
+    pub fn substeps(
+        &self,
+        dt: f64,
+        names: &[&str],
+        inputs: &StepInputs,
+        substep: bool,
+    ) -> Result<usize, StabilityError> {
+        stability::check(
+            &self.grid,
+            self.schemes.diffusion,
+            self.schemes.advection,
+            self.schemes.reaction,
+            substep,
+            dt,
+            &self.bounds(names, inputs),
+        )
+    }
+
+    /// Advances `interval` in `substeps` equal steps.
+    pub fn advance(
+        &mut self,
+        interval: f64,
+        substeps: usize,
+        inputs: &StepInputs,
+        reactions: Option<&dyn Reactions>,
+    ) -> Result<(), ChemistryError> {
+        if substeps == 0 {
+            return Err(ChemistryError::Input(
+                "advance needs at least one sub-step".into(),
+            ));
+        }
+        let dt = interval / substeps as f64;
+        let t0 = self.time;
+        for k in 0..substeps {
+            self.step(dt, inputs, reactions)?;
+            // Times from the interval's start, so sub-stepping does not accumulate round-off.
+            self.time = t0 + (k + 1) as f64 * dt;
+        }
+        Ok(())
+    }
+
+    /// One step of length dt with the configured schemes.
+    ///
+    /// Explicit: c += dt (L c + A c + R) at once (the seed's scheme). LOD and ADI: reactions
+    /// and advection explicitly from c, then the implicit diffusion sweeps (Lie splitting).
+    /// With the exponential reaction scheme the increment is scaled by (1 - e^{-k dt})/(k dt),
+    /// which treats the linear decay k exactly.
+    pub fn step(
+        &mut self,
+        dt: f64,
+        inputs: &StepInputs,
+        reactions: Option<&dyn Reactions>,
+    ) -> Result<(), ChemistryError> {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(ChemistryError::Input(format!(
+                "time step dt = {dt} must be positive and finite"
+            )));
+        }
+        self.validate(inputs)?;
+        for (s, sp) in inputs.species.iter().enumerate() {
+            operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+        }
+        let sources = reactions.is_some() || inputs.species.iter().any(|s| s.advected);
+        match self.schemes.diffusion {
+            DiffusionScheme::Explicit => {
+                self.explicit_pass(dt, inputs, reactions, true, true);
+                self.finish(inputs);
+            }
+            // ADI with explicit reactions: the sources S = R + A c at t enter both half steps,
+            // which keeps the steady state exact at any dt.
+            DiffusionScheme::Adi if self.schemes.reaction == ReactionScheme::Explicit => {
+                let half = 0.5 * dt;
+                if sources {
+                    self.explicit_pass(half, inputs, reactions, false, false);
+                    std::mem::swap(&mut self.next, &mut self.sources);
+                }
+                for (s, sp) in inputs.species.iter().enumerate() {
+                    let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
+                    let extra = sources.then_some(&self.sources[s][..]);
+                    implicit::apply_y(&op, half, &self.conc[s], extra, &mut self.next[s]);
+                    implicit::solve_x(&op, half, &self.next[s], &mut self.conc[s]);
+                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                    implicit::apply_x(&op, half, &self.conc[s], extra, &mut self.next[s]);
+                    implicit::solve_y(&op, half, &self.next[s], &mut self.conc[s]);
+                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                }
+            }
+            // LOD, and ADI with the exponential update: Lie splitting, the sources first.
+            DiffusionScheme::Lod | DiffusionScheme::Adi => {
+                if sources {
+                    self.explicit_pass(dt, inputs, reactions, false, true);
+                    self.finish(inputs);
+                }
+                let adi = self.schemes.diffusion == DiffusionScheme::Adi;
+                for (s, sp) in inputs.species.iter().enumerate() {
+                    let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
+                    if adi {
+                        let half = 0.5 * dt;
+                        implicit::apply_y(&op, half, &self.conc[s], None, &mut self.next[s]);
+                        implicit::solve_x(&op, half, &self.next[s], &mut self.conc[s]);
+                        operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                        implicit::apply_x(&op, half, &self.conc[s], None, &mut self.next[s]);
+                        implicit::solve_y(&op, half, &self.next[s], &mut self.conc[s]);
+                    } else {
+                        implicit::solve_x(&op, dt, &self.conc[s], &mut self.next[s]);
+                        operator::impose_dirichlet(&self.grid, sp, &mut self.next[s]);
+                        implicit::solve_y(&op, dt, &self.next[s], &mut self.conc[s]);
+                    }
+                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                }
+            }
+        }
+        self.time += dt;
+        Ok(())
+    }
+
+    /// The first non-finite value, as an error naming species, node, place and time.
+    pub fn check_finite(&self) -> Result<(), ChemistryError> {
+        for (s, c) in self.conc.iter().enumerate() {
+            if let Some(p) = c.iter().position(|v| !v.is_finite()) {
+                let (i, j) = (p % self.grid.nx, p / self.grid.nx);
+                return Err(ChemistryError::NonFinite {
+                    species: s,
+                    i,
+                    j,
+                    x: self.grid.x(i),
+                    y: self.grid.y(j),
+                    t: self.time,
+                    value: c[p],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, inputs: &StepInputs) {
+        for (s, sp) in inputs.species.iter().enumerate() {
+            operator::impose_dirichlet(&self.grid, sp, &mut self.next[s]);
+        }
+        std::mem::swap(&mut self.conc, &mut self.next);
+    }
+
+    /// next = c + h (L c (if `diffuse`) + A c + R), block-parallel over rows.
+    fn explicit_pass(
+        &mut self,
+        dt: f64,
+        inputs: &StepInputs,
+        reactions: Option<&dyn Reactions>,
+        diffuse: bool,
+        add_c: bool,
+    ) {
+        let g = self.grid;
+        let ns = self.conc.len();
+        let rows_per_block = (BLOCK_NODES / g.nx).clamp(1, g.ny);
+        let block_len = rows_per_block * g.nx;
+        let nblocks = g.ny.div_ceil(rows_per_block);
+        let mut blocks: Vec<Vec<&mut [f64]>> =
+            (0..nblocks).map(|_| Vec::with_capacity(ns)).collect();
+        for field in self.next.iter_mut() {
+            for (b, chunk) in field.chunks_mut(block_len).enumerate() {
+                blocks[b].push(chunk);
+            }
+        }
+        let conc = &self.conc;
+        let t = self.time;
+        let ctx = explicit::Pass {
+            grid: g,
+            schemes: self.schemes,
+            dt,
+            diffuse,
+            add_c,
+            velocity: inputs.velocity,
+        };
+        blocks.into_par_iter().enumerate().for_each_init(
+            explicit::Scratch::default,
+            |scratch, (b, mut outs)| {
+                let j0 = b * rows_per_block;
+                let j1 = (j0 + rows_per_block).min(g.ny);
+                ctx.block(
+                    conc,
+                    &inputs.species,
+                    reactions,
+                    t,
+                    j0..j1,
+                    &mut outs,
+                    scratch,
+                );
+            },
+        );
+    }
+
+    fn validate(&self, inputs: &StepInputs) -> Result<(), ChemistryError> {
+        let g = &self.grid;
+        let n = g.nodes();
+        if inputs.species.len() != self.conc.len() {
+            return Err(ChemistryError::Input(format!(
+                "inputs for {} species given, the solver holds {}",
+                inputs.species.len(),
+                self.conc.len()
+            )));
+        }
+        let per_node = |what: String, v: &NodeValues| -> Result<(), ChemistryError> {
+            match v {
+                NodeValues::PerNode(a) if a.len() != n => Err(ChemistryError::Input(format!(
+                    "{what} has {} values, the grid has {n} nodes ({} x {})",
+                    a.len(),
+                    g.nx,
+                    g.ny
+                ))),
+                NodeValues::Uniform(x) if !x.is_finite() => {
+                    Err(ChemistryError::Input(format!("{what} = {x} is not finite")))
+                }
+                _ => Ok(()),
+            }
+        };
+        for (s, sp) in inputs.species.iter().enumerate() {
+            per_node(format!("species {s}: diffusivity"), &sp.diffusivity)?;
+            per_node(format!("species {s}: decay rate"), &sp.decay)?;
+            if !(sp.anisotropy >= 0.0 && sp.anisotropy.is_finite()) {
+                return Err(ChemistryError::Input(format!(
+                    "species {s}: anisotropy {} must be non-negative and finite",
+                    sp.anisotropy
+                )));
+            }
+            for side in Side::ALL {
+                let len = g.side_len(side);
+                if let BoundaryCondition::Dirichlet(v) | BoundaryCondition::Neumann(v) =
+                    sp.boundary(side)
+                    && v.len() != len
+                {
+                    return Err(ChemistryError::Input(format!(
+                        "species {s}: {} boundary has {} values, the side has {len} nodes",
+                        side.name(),
+                        v.len()
+                    )));
+                }
+            }
+            if sp.advected && inputs.velocity.is_none() {
+                return Err(ChemistryError::Input(format!(
+                    "species {s} is advected but no velocity field was given"
+                )));
+            }
+        }
+        if let Some(v) = &inputs.velocity {
+            for (name, a) in [("vx", v.vx), ("vy", v.vy)] {
+                if a.len() != n {
+                    return Err(ChemistryError::Input(format!(
+                        "velocity {name} has {} values, the grid has {n} nodes",
+                        a.len()
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,168 @@
+//! Implicit diffusion sweeps: (I - theta Lx) u = rhs along rows and (I - theta Ly) u = rhs
+//! along columns, each a tridiagonal system solved by the Thomas algorithm (diagonally
+//! dominant, so no pivoting), and the explicit half-operators (I + theta L) of ADI.
+//!
+//! Rows are independent tasks; columns are solved in blocks of adjacent columns swept row by
+//! row, so memory is read contiguously. Every node is written by exactly one task: the
+//! results do not depend on the thread count.
+
+use super::operator::{Line, Operator};
+use crate::ir::model::Side;
+use rayon::prelude::*;
+
+/// Columns per task in the y sweeps.
+const COLUMN_BLOCK: usize = 64;
+
+/// One tridiagonal row: sub, diag, sup, right-hand side.
+#[inline(always)]
+fn row(l: Line, theta: f64, rhs: f64) -> (f64, f64, f64, f64) {
+    (
+        -theta * l.lo,
+        1.0 + theta * (l.lo + l.up),
+        -theta * l.up,
+        rhs + theta * l.src,
+    )
+}
+
+/// A Dirichlet end node: the identity row.
+const FIXED: (f64, f64, f64) = (0.0, 1.0, 0.0);
+
+pub(crate) fn solve_x(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
+    let g = op.grid;
+    let nx = g.nx;
+    let west = op.dirichlet(Side::West);
+    let east = op.dirichlet(Side::East);
+    out.par_chunks_mut(nx)
+        .enumerate()
+        .for_each_init(Vec::new, |cp: &mut Vec<f64>, (j, u)| {
+            cp.resize(nx, 0.0);
+            let p0 = j * nx;
+            let mut prev_cp = 0.0;
+            let mut prev_dp = 0.0;
+            for i in 0..nx {
+                let (a, b, c, r) = match (i, west, east) {
+                    (0, Some(v), _) => (FIXED.0, FIXED.1, FIXED.2, v[j]),
+                    (i, _, Some(v)) if i == nx - 1 => (FIXED.0, FIXED.1, FIXED.2, v[j]),
+                    _ => row(op.x(i, j), theta, rhs[p0 + i]),
+                };
+                let m = b - a * prev_cp;
+                prev_cp = c / m;
+                prev_dp = (r - a * prev_dp) / m;
+                cp[i] = prev_cp;
+                u[i] = prev_dp;
+            }
+            for i in (0..nx - 1).rev() {
+                u[i] -= cp[i] * u[i + 1];
+            }
+        });
+}
+
+/// A pointer into the output field shared by the column tasks, each writing its own columns.
+#[derive(Clone, Copy)]
+struct Columns(*mut f64);
+// SAFETY: the tasks write disjoint sets of nodes (their own columns), see `solve_y`.
+unsafe impl Send for Columns {}
+unsafe impl Sync for Columns {}
+impl Columns {
+    fn at(self, p: usize) -> *mut f64 {
+        // SAFETY: callers pass p < nodes, the length of the field this points into.
+        unsafe { self.0.add(p) }
+    }
+}
+
+pub(crate) fn solve_y(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
+    let g = op.grid;
+    let (nx, ny) = (g.nx, g.ny);
+    assert!(rhs.len() == nx * ny && out.len() == nx * ny);
+    let south = op.dirichlet(Side::South);
+    let north = op.dirichlet(Side::North);
+    let u = Columns(out.as_mut_ptr());
+    let blocks = nx.div_ceil(COLUMN_BLOCK);
+    (0..blocks)
+        .into_par_iter()
+        .for_each_init(Vec::new, |cp: &mut Vec<f64>, b| {
+            let i0 = b * COLUMN_BLOCK;
+            let i1 = (i0 + COLUMN_BLOCK).min(nx);
+            let w = i1 - i0;
+            cp.resize(ny * w, 0.0);
+            for j in 0..ny {
+                for i in i0..i1 {
+                    let (a, bb, c, r) = match (j, south, north) {
+                        (0, Some(v), _) => (FIXED.0, FIXED.1, FIXED.2, v[i]),
+                        (j, _, Some(v)) if j == ny - 1 => (FIXED.0, FIXED.1, FIXED.2, v[i]),
+                        _ => row(op.y(i, j), theta, rhs[j * nx + i]),
+                    };
+                    let k = j * w + i - i0;
+                    // SAFETY: node (i, j) lies in this task's columns i0..i1 and below nx * ny.
+                    unsafe {
+                        let (prev_cp, prev_dp) = if j == 0 {
+                            (0.0, 0.0)
+                        } else {
+                            (cp[k - w], *u.at(k_node(nx, i, j - 1)))
+                        };
+                        let m = bb - a * prev_cp;
+                        cp[k] = c / m;
+                        *u.at(k_node(nx, i, j)) = (r - a * prev_dp) / m;
+                    }
+                }
+            }
+            for j in (0..ny - 1).rev() {
+                for i in i0..i1 {
+                    // SAFETY: as above.
+                    unsafe {
+                        let upper = *u.at(k_node(nx, i, j + 1));
+                        *u.at(k_node(nx, i, j)) -= cp[j * w + i - i0] * upper;
+                    }
+                }
+            }
+        });
+}
+
+#[inline(always)]
+fn k_node(nx: usize, i: usize, j: usize) -> usize {
+    j * nx + i
+}
+
+/// out = c + theta Lx c (+ extra).
+pub(crate) fn apply_x(
+    op: &Operator,
+    theta: f64,
+    c: &[f64],
+    extra: Option<&[f64]>,
+    out: &mut [f64],
+) {
+    let nx = op.grid.nx;
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, u)| {
+        for (i, ui) in u.iter_mut().enumerate() {
+            let p = j * nx + i;
+            *ui = c[p] + theta * op.apply_x(c, i, j);
+        }
+        if let Some(e) = extra {
+            u.iter_mut()
+                .zip(&e[j * nx..])
+                .for_each(|(ui, ei)| *ui += ei);
+        }
+    });
+}
+
+/// out = c + theta Ly c (+ extra).
+pub(crate) fn apply_y(
+    op: &Operator,
+    theta: f64,
+    c: &[f64],
+    extra: Option<&[f64]>,
+    out: &mut [f64],
+) {
+    let nx = op.grid.nx;
+    out.par_chunks_mut(nx).enumerate().for_each(|(j, u)| {
+        for (i, ui) in u.iter_mut().enumerate() {
+            let p = j * nx + i;
+            *ui = c[p] + theta * op.apply_y(c, i, j);
+        }
+        if let Some(e) = extra {
+            u.iter_mut()
+                .zip(&e[j * nx..])
+                .for_each(|(ui, ei)| *ui += ei);
+        }
+    });
+}
