@@ -3,6 +3,7 @@
 
 use super::cells::Layout;
 use super::exec::{KernelRef, Kernels};
+use super::grid::GridState;
 use super::plan::Plan;
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{Action, CellRuleKind, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger};
@@ -97,6 +98,7 @@ pub struct Engine {
     pub fired: Vec<bool>,
     pub counters: Counters,
     pub timers: StageTimers,
+    pub grid: Option<GridState>,
 }
 
 fn param_values(ir: &ModelIr) -> Vec<f64> {
@@ -135,11 +137,6 @@ impl Engine {
     /// A run of `ir` from t = 0 with the given seed.
     pub fn new(ir: ModelIr, seed: u64, jit: bool) -> Result<Engine, SetupError> {
         let plan = Plan::new(&ir);
-        if plan.grid {
-            return Err(SetupError::Unsupported(
-                "models with species are not supported yet".into(),
-            ));
-        }
         let kernels = Kernels::new(&ir, jit)?;
         let rule_outputs: Vec<String> = kernels
             .get(Role::Cell)
@@ -173,14 +170,29 @@ impl Engine {
             fired,
             counters: Counters::default(),
             timers: StageTimers::default(),
+            grid: None,
         };
+        if e.plan.grid {
+            let mut g = GridState::new(&e.ir, &e.plan, &e.kernels, &e.tissue)
+                .map_err(SetupError::Unsupported)?;
+            e.scatter_into(&mut g).map_err(SetupError::Numerical)?;
+            g.initial(&e.kernels, &e.params);
+            g.boundaries(&e.ir, &e.kernels, &e.params, 0.0, true);
+            e.grid = Some(g);
+            e.gather().map_err(SetupError::Numerical)?;
+        }
         e.couple().map_err(SetupError::Numerical)?;
         Ok(e)
     }
 
     /// The species fields at the grid nodes (empty without a grid).
-    pub fn fields(&self) -> &[Vec<f64>] {
-        &[]
+    pub fn fields(&self) -> Vec<&[f64]> {
+        match &self.grid {
+            Some(g) => (0..g.chem.species())
+                .map(|s| g.chem.concentration(s))
+                .collect(),
+            None => Vec::new(),
+        }
     }
 
     /// Puts a saved state in place (see [`super::checkpoint`]).
@@ -204,6 +216,22 @@ impl Engine {
         self.fired = fired;
         self.tissue = tissue;
         self.counters = counters;
+        if let Some(g) = &mut self.grid {
+            for (s, f) in fields.into_iter().enumerate() {
+                let c = g.chem.concentration_mut(s);
+                if c.len() != f.len() {
+                    return Err("a species field has another size than the grid".into());
+                }
+                c.copy_from_slice(&f);
+            }
+        }
+        // The scatter depends only on the restored tissue; the gathered values are columns.
+        if let Some(mut g) = self.grid.take() {
+            let r = self.scatter_into(&mut g);
+            g.boundaries(&self.ir, &self.kernels, &self.params, self.time, true);
+            self.grid = Some(g);
+            r.map_err(|e| e.to_string())?;
+        }
         Ok(())
     }
 
@@ -225,6 +253,52 @@ impl Engine {
             self.timers.rules += clock.elapsed();
             self.check_rules()?;
         }
+        Ok(())
+    }
+
+    fn failure(&self, quantity: &str, message: String) -> NumericalFailure {
+        NumericalFailure {
+            quantity: quantity.into(),
+            value: f64::NAN,
+            step: self.step,
+            time: self.time,
+            place: message,
+        }
+    }
+
+    /// Scatter (and the velocity field) for the present tissue.
+    fn scatter_into(&mut self, g: &mut GridState) -> Result<(), NumericalFailure> {
+        if !self.plan.scatter {
+            return Ok(());
+        }
+        let clock = Instant::now();
+        let value = |a: CellAttr| self.cell_input(Input::Cell(CellRef::This, a));
+        g.scatter(
+            &self.ir,
+            &self.layout,
+            &self.tissue,
+            &value,
+            self.plan.velocity,
+        )
+        .map_err(|m| self.failure("the scatter", m))?;
+        self.counters.scatter += 1;
+        self.counters.velocity += self.plan.velocity as u64;
+        self.timers.scatter += clock.elapsed();
+        Ok(())
+    }
+
+    /// Gather: the cells' concentrations and gradients from the grid.
+    fn gather(&mut self) -> Result<(), NumericalFailure> {
+        if !self.plan.gather.iter().any(|g| g.value || g.gradient) {
+            return Ok(());
+        }
+        let clock = Instant::now();
+        let mut g = self.grid.take().expect("a grid");
+        let r = g.gather(&self.plan, &self.layout, &mut self.tissue);
+        self.grid = Some(g);
+        r.map_err(|m| self.failure("the gather", m))?;
+        self.counters.gather += 1;
+        self.timers.gather += clock.elapsed();
         Ok(())
     }
 
@@ -298,6 +372,21 @@ impl Engine {
         self.counters.steps += 1;
         if self.plan.mechanics {
             self.check_tissue()?;
+        }
+        if self.grid.is_some() {
+            let mut g = self.grid.take().expect("a grid");
+            let r = self.scatter_into(&mut g).and_then(|_| {
+                let clock = Instant::now();
+                let ran = g
+                    .chemistry(&self.ir, &self.kernels, &self.params, self.time, self.step)
+                    .map_err(|m| self.failure("the chemistry", m))?;
+                self.counters.chemistry += ran as u64;
+                self.timers.chemistry += clock.elapsed();
+                Ok(())
+            });
+            self.grid = Some(g);
+            r?;
+            self.gather()?;
         }
         self.couple()?;
         if self.plan.events {

@@ -4,6 +4,7 @@ pub mod cells;
 pub mod checkpoint;
 pub mod engine;
 pub mod exec;
+pub mod grid;
 pub mod output;
 pub mod plan;
 pub mod run;

@@ -4,7 +4,7 @@
 //! whole files; `summary.csv` is rewritten whole each frame for the same reason.
 
 use super::engine::Engine;
-use crate::io::vtk::{CellField, FieldData, write_pvd};
+use crate::io::vtk::{CellField, FieldData, GridField, GridMesh, write_pvd, write_vts};
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -134,6 +134,15 @@ impl RunFolder {
                 self.cells.iter().map(|(t, n)| (*t, n.as_str())).collect();
             write_pvd(&self.dir.join("cells.pvd"), &entries)?;
         }
+        if engine.plan.grid {
+            let name = format!("grid_{k:06}.vts");
+            write_grid(&self.dir.join(&name), engine)?;
+            self.grid.truncate(k as usize);
+            self.grid.push((t, name));
+            let entries: Vec<(f64, &str)> =
+                self.grid.iter().map(|(t, n)| (*t, n.as_str())).collect();
+            write_pvd(&self.dir.join("grid.pvd"), &entries)?;
+        }
         self.summary.truncate(k as usize);
         self.summary.push(summary_row(engine));
         let mut text = summary_header(engine);
@@ -206,6 +215,100 @@ fn write_cells(path: &Path, engine: &mut Engine) -> io::Result<()> {
     crate::io::cells::write_tissue_vtp(path, t, &neighbours, &extra)
 }
 
+/// The grid frame: the fields `output.grid` names.
+fn write_grid(path: &Path, engine: &Engine) -> io::Result<()> {
+    let g = engine.grid.as_ref().expect("a grid");
+    let ir = &engine.ir;
+    let d = &ir.domain;
+    let mesh = GridMesh {
+        nx: d.nx,
+        ny: d.ny,
+        x0: d.x0,
+        y0: d.y0,
+        dx: d.dx,
+        dy: d.dy,
+    };
+    let n = mesh.node_count();
+    enum Data<'a> {
+        Borrowed(&'a [f64]),
+        Owned(Vec<f64>),
+        Ints(Vec<i32>),
+        Vec2(Vec<f64>),
+    }
+    let parent = || -> Vec<i32> {
+        match &g.coupling {
+            Some(c) => c
+                .parent()
+                .iter()
+                .map(|&p| {
+                    if p == crate::coupling::NO_PARENT {
+                        -1
+                    } else {
+                        p as i32
+                    }
+                })
+                .collect(),
+            None => vec![-1; n],
+        }
+    };
+    let mut data: Vec<(&str, Data)> = Vec::new();
+    for name in &ir.output.grid {
+        let item = if let Some(s) = ir.species.iter().position(|s| &s.name == name) {
+            Data::Borrowed(g.chem.concentration(s))
+        } else if let Some(k) = ir.kinetics.iter().position(|k| &k.name == name) {
+            match &g.nodes.kinetic[k] {
+                Some(a) => Data::Borrowed(a),
+                None => Data::Owned(vec![kinetic_outside(ir, k); n]),
+            }
+        } else if let Some(s) = ir
+            .species
+            .iter()
+            .position(|s| format!("diffusivity_{}", s.name) == *name)
+        {
+            match &g.nodes.diffusivity[s] {
+                Some(a) => Data::Borrowed(a),
+                None => Data::Owned(vec![ir.species[s].diffusivity.outside; n]),
+            }
+        } else if name == "parent" {
+            Data::Ints(parent())
+        } else if name == "inside" {
+            Data::Ints(parent().iter().map(|&p| (p >= 0) as i32).collect())
+        } else if name == "velocity" {
+            let v = if g.nodes.vx.is_empty() {
+                vec![0.0; 2 * n]
+            } else {
+                g.nodes
+                    .vx
+                    .iter()
+                    .zip(&g.nodes.vy)
+                    .flat_map(|(a, b)| [*a, *b])
+                    .collect()
+            };
+            Data::Vec2(v)
+        } else {
+            continue;
+        };
+        data.push((name, item));
+    }
+    let fields: Vec<GridField> = data
+        .iter()
+        .map(|(name, d)| GridField {
+            name,
+            data: match d {
+                Data::Borrowed(v) => FieldData::F64(v),
+                Data::Owned(v) => FieldData::F64(v),
+                Data::Ints(v) => FieldData::I32(v),
+                Data::Vec2(v) => FieldData::Vec2(v),
+            },
+        })
+        .collect();
+    write_vts(path, &mesh, &fields)
+}
+
+fn kinetic_outside(ir: &crate::ir::model::ModelIr, k: usize) -> f64 {
+    ir.kinetics[k].outside
+}
+
 fn summary_header(engine: &Engine) -> String {
     let mut h = vec!["t".to_string(), "cells".into(), "vertices".into()];
     if engine.plan.mechanics {
@@ -248,11 +351,18 @@ fn summary_row(engine: &Engine) -> String {
             hi = hi.max(v);
         }
         let mean = sum / f.len().max(1) as f64;
-        r.extend(
-            [sum * cell_area, lo, hi, mean]
-                .iter()
-                .map(|v| format!("{v}")),
-        );
+        r.extend([sum * cell_area, lo, hi, mean].iter().map(|&v| number(v)));
     }
     r.join(",")
+}
+
+/// A number in the shortest form that reads back to the same bits, in exponent notation when
+/// it is very small or very large.
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }

@@ -1,0 +1,636 @@
+//! The engine's grid side: the chemistry solver's fields and inputs, the coupling to the
+//! tissue (scatter, velocity, gather), and the node, initial and boundary kernels that feed
+//! them. Only what the plan enables is allocated or computed.
+
+use super::cells::Layout;
+use super::exec::{KernelRef, Kernels};
+use super::plan::Plan;
+use crate::chemistry::{
+    BoundaryCondition, Chemistry, Grid, NodeValues, Reactions, Schemes, SpeciesInputs, StepInputs,
+    Velocity,
+};
+use crate::coupling::{Coupling, Exterior, GridGeometry};
+use crate::ir::expr::{CellAttr, CellRef, Input};
+use crate::ir::model::{Boundary, CellValue, ModelIr, ReactionScheme, Side, VelocityOutside};
+use crate::jit::kernel::{Output, Role, Slot, SlotMut};
+use crate::mechanics::Tissue;
+use rayon::prelude::*;
+
+/// Per-node arrays a kernel may read, filled by the scatter (or constant without a tissue).
+#[derive(Debug, Clone, Default)]
+pub struct NodeArrays {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// 1 inside a cell, 0 outside (only if read).
+    pub inside: Option<Vec<f64>>,
+    /// Per kinetic coefficient, when it differs between cells and background.
+    pub kinetic: Vec<Option<Vec<f64>>>,
+    /// Per species, when its diffusivity differs between cells and background.
+    pub diffusivity: Vec<Option<Vec<f64>>>,
+    /// The parent cell's attributes read at nodes (`cell.type` is -1 outside cells).
+    pub cell: Vec<(CellAttr, Vec<f64>)>,
+    /// Per species (exponential scheme only): the linear decay rate -dR/dc.
+    pub decay: Vec<Option<Vec<f64>>>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+}
+
+/// Boundary values per species and side (Dirichlet values or Neumann derivatives).
+type SideValues = Vec<[Option<Vec<f64>>; 4]>;
+
+pub struct GridState {
+    pub chem: Chemistry,
+    pub coupling: Option<Coupling>,
+    pub nodes: NodeArrays,
+    sides: SideValues,
+    /// Whether the boundary values change with time or params (else computed once).
+    sides_vary: bool,
+    /// Chemistry steps per mechanics step (>= 1), or mechanics steps per chemistry step.
+    pub substeps: usize,
+    pub every: u64,
+    pub chem_dt: f64,
+    exterior: Exterior,
+}
+
+fn geometry(ir: &ModelIr) -> (Grid, GridGeometry) {
+    let d = &ir.domain;
+    let g = Grid {
+        nx: d.nx,
+        ny: d.ny,
+        x0: d.x0,
+        y0: d.y0,
+        dx: d.dx,
+        dy: d.dy,
+    };
+    let geom = GridGeometry {
+        nx: d.nx,
+        ny: d.ny,
+        x0: d.x0,
+        y0: d.y0,
+        dx: d.dx,
+        dy: d.dy,
+    };
+    (g, geom)
+}
+
+/// Which `cell.` attributes the node and initial kernels read.
+fn node_cell_attrs(kernels: &Kernels) -> Vec<CellAttr> {
+    let mut out = Vec::new();
+    for role in [Role::Node, Role::Initial] {
+        if let Some(k) = kernels.get(role) {
+            for i in &k.kernel.inputs {
+                if let Input::Cell(CellRef::This, a) = i
+                    && !out.contains(a)
+                {
+                    out.push(*a);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn reads(kernels: &Kernels, input: Input) -> bool {
+    [Role::Node, Role::Initial].iter().any(|&r| {
+        kernels
+            .get(r)
+            .is_some_and(|k| k.kernel.inputs.contains(&input))
+    })
+}
+
+impl GridState {
+    pub fn new(
+        ir: &ModelIr,
+        plan: &Plan,
+        kernels: &Kernels,
+        tissue: &Tissue,
+    ) -> Result<GridState, String> {
+        let (grid, geom) = geometry(ir);
+        let n = grid.nodes();
+        let chem = Chemistry::new(grid, Schemes::from_numerics(&ir.numerics), ir.species.len());
+        let coupling = if plan.scatter {
+            Some(Coupling::new(geom).map_err(|e| e.to_string())?)
+        } else {
+            None
+        };
+        let mut nodes = NodeArrays {
+            x: (0..n).map(|p| grid.x(p % grid.nx)).collect(),
+            y: (0..n).map(|p| grid.y(p / grid.nx)).collect(),
+            ..Default::default()
+        };
+        let scattered = coupling.is_some();
+        if reads(kernels, Input::Inside) {
+            nodes.inside = Some(vec![0.0; n]);
+        }
+        nodes.kinetic = ir
+            .kinetics
+            .iter()
+            .enumerate()
+            .map(|(i, k)| {
+                (!k.is_uniform() && reads(kernels, Input::Kinetic(i as u32)))
+                    .then(|| vec![k.outside; n])
+            })
+            .collect();
+        nodes.diffusivity = ir
+            .species
+            .iter()
+            .map(|s| (!s.diffusivity.is_uniform()).then(|| vec![s.diffusivity.outside; n]))
+            .collect();
+        nodes.cell = node_cell_attrs(kernels)
+            .into_iter()
+            .map(|a| (a, vec![outside_value(a); n]))
+            .collect();
+        nodes.decay = ir
+            .species
+            .iter()
+            .map(|_| (ir.numerics.reaction == ReactionScheme::Exponential).then(|| vec![0.0; n]))
+            .collect();
+        if plan.velocity {
+            nodes.vx = vec![0.0; n];
+            nodes.vy = vec![0.0; n];
+        }
+        let _ = scattered;
+        let dt = ir.time.dt;
+        let chem_dt = ir.numerics.chemistry_dt;
+        let (substeps, every) = if chem_dt < dt {
+            ((dt / chem_dt).round().max(1.0) as usize, 1)
+        } else {
+            (1, (chem_dt / dt).round().max(1.0) as u64)
+        };
+        let boundary = kernels.get(Role::Boundary);
+        let sides_vary = boundary.as_ref().is_some_and(|k| {
+            k.kernel
+                .inputs
+                .iter()
+                .any(|i| matches!(i, Input::Time | Input::Param(_)))
+        });
+        let mean_max_area = if tissue.cell_count() > 0 {
+            match &ir.cell_attrs[1].init {
+                CellValue::Sampled(d) => d.mean(),
+                CellValue::Expr(_) => std::f64::consts::PI,
+            }
+        } else {
+            std::f64::consts::PI
+        };
+        let exterior = match ir.numerics.velocity_outside {
+            VelocityOutside::Idw => Exterior::Idw {
+                cutoff: ir.numerics.idw_radius.unwrap_or(4.0 * mean_max_area.sqrt()),
+            },
+            VelocityOutside::Bilinear => Exterior::Bilinear,
+            VelocityOutside::Zero => Exterior::Zero,
+        };
+        let sides = ir
+            .species
+            .iter()
+            .map(|s| {
+                std::array::from_fn(|k| match s.boundaries[k] {
+                    Boundary::ZeroFlux => None,
+                    _ => Some(vec![0.0; grid.side_len(Side::ALL[k])]),
+                })
+            })
+            .collect();
+        Ok(GridState {
+            chem,
+            coupling,
+            nodes,
+            sides,
+            sides_vary,
+            substeps,
+            every,
+            chem_dt: if chem_dt < dt {
+                dt / substeps as f64
+            } else {
+                dt * every as f64
+            },
+            exterior,
+        })
+    }
+
+    /// Scatter: each node's parent, then the per-node values the plan needs.
+    pub fn scatter(
+        &mut self,
+        ir: &ModelIr,
+        layout: &Layout,
+        tissue: &Tissue,
+        cell_value: &dyn Fn(CellAttr) -> Vec<f64>,
+        want_velocity: bool,
+    ) -> Result<(), String> {
+        let Some(c) = &mut self.coupling else {
+            return Ok(());
+        };
+        c.scatter(tissue).map_err(|e| e.to_string())?;
+        let nodes = &mut self.nodes;
+        if let Some(inside) = &mut nodes.inside {
+            c.fill_inside(inside).map_err(|e| e.to_string())?;
+        }
+        let n_cells = tissue.cell_count();
+        for (k, arr) in nodes.kinetic.iter_mut().enumerate() {
+            if let Some(arr) = arr {
+                let per_cell = coefficient_per_cell(ir, layout, tissue, Coef::Kinetic(k), n_cells);
+                c.fill(&per_cell, ir.kinetics[k].outside, arr)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        for (s, arr) in nodes.diffusivity.iter_mut().enumerate() {
+            if let Some(arr) = arr {
+                let per_cell =
+                    coefficient_per_cell(ir, layout, tissue, Coef::Diffusivity(s), n_cells);
+                c.fill(&per_cell, ir.species[s].diffusivity.outside, arr)
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        for (a, arr) in &mut nodes.cell {
+            let per_cell = cell_value(*a);
+            c.fill(&per_cell, outside_value(*a), arr)
+                .map_err(|e| e.to_string())?;
+        }
+        if want_velocity {
+            c.velocity(tissue, self.exterior, &mut nodes.vx, &mut nodes.vy)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    /// Gather: the cells' mean concentrations and gradients into their columns.
+    pub fn gather(
+        &mut self,
+        plan: &Plan,
+        layout: &Layout,
+        tissue: &mut Tissue,
+    ) -> Result<(), String> {
+        let Some(c) = &mut self.coupling else {
+            return Ok(());
+        };
+        let n = tissue.cell_count();
+        for (s, g) in plan.gather.iter().enumerate() {
+            if !(g.value || g.gradient) {
+                continue;
+            }
+            let mut mean = vec![0.0; n];
+            let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+            let grad = g.gradient.then_some((&mut gx[..], &mut gy[..]));
+            c.gather(tissue, self.chem.concentration(s), &mut mean, grad)
+                .map_err(|e| e.to_string())?;
+            tissue.columns[layout.conc[s]] = mean;
+            if g.gradient {
+                tissue.columns[layout.grad_x[s]] = gx;
+                tissue.columns[layout.grad_y[s]] = gy;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets every species from the initial kernel (after the first scatter).
+    pub fn initial(&mut self, kernels: &Kernels, params: &[f64]) {
+        let Some(k) = kernels.get(Role::Initial) else {
+            return;
+        };
+        let n = self.chem.grid().nodes();
+        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+        {
+            let slots = self.node_slots(&k, &0.0, params, &[]);
+            let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+            // SAFETY: every slot covers the n nodes.
+            unsafe { k.run_par(&slots, &out_slots, n) };
+        }
+        for (s, (_, o)) in k.kernel.outputs.iter().enumerate() {
+            let c = self.chem.concentration_mut(s);
+            match *o {
+                Output::Const(v) => c.fill(v),
+                Output::Slot(j) => c.copy_from_slice(&outs[j]),
+            }
+        }
+    }
+
+    /// Input slots of a node-scope kernel over all nodes; species from `species` (or the
+    /// solver's fields when empty).
+    fn node_slots(&self, k: &KernelRef, t: &f64, params: &[f64], species: &[&[f64]]) -> Vec<Slot> {
+        node_slots(&self.nodes, Some(&self.chem), k, t, params, species, 0)
+    }
+}
+
+/// Input slots of a node-scope kernel from node `first` on.
+fn node_slots<'a>(
+    nodes: &'a NodeArrays,
+    chem: Option<&'a Chemistry>,
+    k: &KernelRef,
+    t: &'a f64,
+    params: &'a [f64],
+    species: &[&'a [f64]],
+    first: usize,
+) -> Vec<Slot> {
+    {
+        k.kernel
+            .inputs
+            .iter()
+            .map(|&i| match i {
+                Input::Time => Slot::broadcast(t),
+                Input::X => Slot::array(&nodes.x[first..]),
+                Input::Y => Slot::array(&nodes.y[first..]),
+                Input::Inside => {
+                    Slot::array(&nodes.inside.as_deref().expect("inside array")[first..])
+                }
+                Input::Param(p) => Slot::broadcast(&params[p as usize]),
+                Input::Species(s) => Slot::array(match chem {
+                    Some(chem) => &chem.concentration(s as usize)[first..],
+                    None => species[s as usize],
+                }),
+                Input::Kinetic(k) => Slot::array(
+                    &nodes.kinetic[k as usize]
+                        .as_deref()
+                        .expect("a non-uniform kinetic array")[first..],
+                ),
+                Input::Cell(CellRef::This, a) => Slot::array(
+                    &nodes
+                        .cell
+                        .iter()
+                        .find(|(b, _)| *b == a)
+                        .expect("a node cell array")
+                        .1[first..],
+                ),
+                Input::CellCount | Input::Cell(..) => {
+                    unreachable!("{i:?} in a node kernel")
+                }
+            })
+            .collect()
+    }
+}
+
+/// A value at a node outside every cell: -1 for `cell.type` and `cell.index`, else 0.
+fn outside_value(a: CellAttr) -> f64 {
+    match a {
+        CellAttr::Type | CellAttr::Index => -1.0,
+        _ => 0.0,
+    }
+}
+
+enum Coef {
+    Kinetic(usize),
+    Diffusivity(usize),
+}
+
+/// A coefficient's value in each cell: its sampled column, its rule column, or the constant.
+fn coefficient_per_cell(ir: &ModelIr, layout: &Layout, t: &Tissue, c: Coef, n: usize) -> Vec<f64> {
+    let (coef, col) = match c {
+        Coef::Kinetic(k) => (&ir.kinetics[k], layout.kinetic[k]),
+        Coef::Diffusivity(s) => (&ir.species[s].diffusivity, layout.diffusivity[s]),
+    };
+    match &coef.inside {
+        CellValue::Sampled(_) => match col {
+            Some(col) => t.columns[col].clone(),
+            None => vec![coef.outside; n],
+        },
+        CellValue::Expr(_) => match layout.rule(&coef.name) {
+            Some(col) => t.columns[col].clone(),
+            None => vec![coef.outside; n],
+        },
+    }
+}
+
+/// The node kernel as the solver's reaction source.
+struct NodeReactions<'a> {
+    k: KernelRef<'a>,
+    nodes: &'a NodeArrays,
+    params: &'a [f64],
+}
+
+impl Reactions for NodeReactions<'_> {
+    fn rates(&self, t: f64, first: usize, c: &[&[f64]], out: &mut [&mut [f64]]) {
+        let n = c.first().map_or(0, |c| c.len());
+        let slots = node_slots(self.nodes, None, &self.k, &t, self.params, c, first);
+        let mut out_slots: Vec<SlotMut> = Vec::with_capacity(self.k.kernel.computed.len());
+        out_slots.resize(
+            self.k.kernel.computed.len(),
+            SlotMut {
+                base: std::ptr::null_mut(),
+                stride: 0,
+            },
+        );
+        for (s, (_, o)) in self.k.kernel.outputs.iter().enumerate() {
+            match *o {
+                Output::Const(v) => out[s].fill(v),
+                Output::Slot(j) => out_slots[j] = SlotMut::array(out[s]),
+            }
+        }
+        // SAFETY: every slot covers the block's n nodes.
+        unsafe { self.k.run(&slots, &out_slots, n) };
+    }
+}
+
+// SAFETY: the kernel reference and the arrays are only read.
+unsafe impl Sync for NodeReactions<'_> {}
+
+impl GridState {
+    /// The Dirichlet values and Neumann derivatives on every side at time `t`.
+    pub fn boundaries(
+        &mut self,
+        ir: &ModelIr,
+        kernels: &Kernels,
+        params: &[f64],
+        t: f64,
+        first: bool,
+    ) {
+        if !first && !self.sides_vary {
+            return;
+        }
+        let g = *self.chem.grid();
+        // The nodes of the four sides, one after the other.
+        let mut xs = Vec::new();
+        let mut ys = Vec::new();
+        let mut start = [0usize; 5];
+        for (k, side) in Side::ALL.iter().enumerate() {
+            start[k] = xs.len();
+            let len = g.side_len(*side);
+            for m in 0..len {
+                let (i, j) = match side {
+                    Side::West => (0, m),
+                    Side::East => (g.nx - 1, m),
+                    Side::South => (m, 0),
+                    Side::North => (m, g.ny - 1),
+                };
+                xs.push(g.x(i));
+                ys.push(g.y(j));
+            }
+        }
+        start[4] = xs.len();
+        let Some(k) = kernels.get(Role::Boundary) else {
+            // Every value is a constant: the kernel spec was folded away entirely.
+            for (s, sp) in ir.species.iter().enumerate() {
+                for side in 0..4 {
+                    if let (Some(v), Boundary::Dirichlet(h) | Boundary::Neumann(h)) =
+                        (&mut self.sides[s][side], &sp.boundaries[side])
+                    {
+                        v.fill(ir.arena.as_const(*h).unwrap_or(0.0));
+                    }
+                }
+            }
+            return;
+        };
+        let n = xs.len();
+        let slots: Vec<Slot> = k
+            .kernel
+            .inputs
+            .iter()
+            .map(|&i| match i {
+                Input::X => Slot::array(&xs),
+                Input::Y => Slot::array(&ys),
+                Input::Time => Slot::broadcast(&t),
+                Input::Param(p) => Slot::broadcast(&params[p as usize]),
+                other => unreachable!("{other:?} in a boundary kernel"),
+            })
+            .collect();
+        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+        // SAFETY: every slot covers the n side nodes.
+        unsafe { k.run(&slots, &out_slots, n) };
+        for (s, sp) in ir.species.iter().enumerate() {
+            for (side_k, side) in Side::ALL.iter().enumerate() {
+                let Some(v) = &mut self.sides[s][side_k] else {
+                    continue;
+                };
+                let name = format!("{}.{}", sp.name, side.name());
+                match k.kernel.output(&name) {
+                    Some(Output::Const(c)) => v.fill(c),
+                    Some(Output::Slot(j)) => {
+                        v.copy_from_slice(&outs[j][start[side_k]..start[side_k + 1]])
+                    }
+                    None => {}
+                }
+            }
+        }
+    }
+
+    /// The exponential scheme's decay rates -dR/dc per node (reference interpreter).
+    fn decay_rates(&mut self, ir: &ModelIr, params: &[f64], t: f64) {
+        let nodes = &self.nodes;
+        let chem = &self.chem;
+        let n = chem.grid().nodes();
+        let rates: Vec<Option<Vec<f64>>> = ir
+            .species
+            .iter()
+            .enumerate()
+            .map(|(s, sp)| {
+                nodes.decay[s].as_ref()?;
+                Some(
+                    (0..n)
+                        .into_par_iter()
+                        .map(|p| {
+                            let env = |i: Input| node_input(nodes, chem, params, t, p, i);
+                            let (_, d) = crate::jit::interp::derivative(
+                                &ir.arena,
+                                sp.reaction,
+                                Input::Species(s as u32),
+                                &env,
+                            );
+                            (-d).max(0.0)
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        self.nodes.decay = rates;
+    }
+
+    /// One mechanics step's worth of chemistry from `t` (several sub-steps, or one long step
+    /// every few mechanics steps). Returns whether it ran.
+    pub fn chemistry(
+        &mut self,
+        ir: &ModelIr,
+        kernels: &Kernels,
+        params: &[f64],
+        t: f64,
+        step: u64,
+    ) -> Result<bool, String> {
+        // With chemistry_dt > dt the chemistry steps at the end of every `every`-th step,
+        // covering the interval just ended.
+        if step % self.every != 0 {
+            return Ok(false);
+        }
+        let t0 = t - self.chem_dt * self.substeps as f64;
+        self.boundaries(ir, kernels, params, t0, false);
+        if ir.numerics.reaction == ReactionScheme::Exponential {
+            self.decay_rates(ir, params, t0);
+        }
+        self.chem.set_time(t0);
+        let names: Vec<&str> = ir.species.iter().map(|s| s.name.as_str()).collect();
+        let GridState {
+            chem,
+            nodes,
+            sides,
+            substeps,
+            chem_dt,
+            ..
+        } = self;
+        let species: Vec<SpeciesInputs> = ir
+            .species
+            .iter()
+            .enumerate()
+            .map(|(s, sp)| SpeciesInputs {
+                diffusivity: match &nodes.diffusivity[s] {
+                    Some(a) => NodeValues::PerNode(a),
+                    None => NodeValues::Uniform(sp.diffusivity.outside),
+                },
+                anisotropy: sp.anisotropy,
+                decay: match &nodes.decay[s] {
+                    Some(a) => NodeValues::PerNode(a),
+                    None => NodeValues::Uniform(0.0),
+                },
+                boundaries: std::array::from_fn(|k| match (&sp.boundaries[k], &sides[s][k]) {
+                    (Boundary::Dirichlet(_), Some(v)) => BoundaryCondition::Dirichlet(v),
+                    (Boundary::Neumann(_), Some(v)) => BoundaryCondition::Neumann(v),
+                    _ => BoundaryCondition::ZeroFlux,
+                }),
+                advected: sp.advection && !nodes.vx.is_empty(),
+            })
+            .collect();
+        let inputs = StepInputs {
+            species,
+            velocity: (!nodes.vx.is_empty()).then(|| Velocity {
+                vx: &nodes.vx,
+                vy: &nodes.vy,
+            }),
+        };
+        let interval = *chem_dt * *substeps as f64;
+        let sub = chem
+            .substeps(*chem_dt, &names, &inputs, ir.numerics.substep)
+            .map_err(|e| e.to_string())?;
+        let reactions = kernels
+            .get(Role::Node)
+            .map(|k| NodeReactions { k, nodes, params });
+        chem.advance(
+            interval,
+            *substeps * sub,
+            &inputs,
+            reactions.as_ref().map(|r| r as &dyn Reactions),
+        )
+        .map_err(|e| e.to_string())?;
+        chem.check_finite().map_err(|e| e.to_string())?;
+        Ok(true)
+    }
+}
+
+/// One node's value of a node-scope input.
+fn node_input(
+    nodes: &NodeArrays,
+    chem: &Chemistry,
+    params: &[f64],
+    t: f64,
+    p: usize,
+    i: Input,
+) -> f64 {
+    match i {
+        Input::Time => t,
+        Input::X => nodes.x[p],
+        Input::Y => nodes.y[p],
+        Input::Inside => nodes.inside.as_ref().map_or(0.0, |a| a[p]),
+        Input::Param(k) => params[k as usize],
+        Input::Species(s) => chem.concentration(s as usize)[p],
+        Input::Kinetic(k) => nodes.kinetic[k as usize].as_ref().map_or(0.0, |a| a[p]),
+        Input::Cell(CellRef::This, a) => nodes
+            .cell
+            .iter()
+            .find(|(b, _)| *b == a)
+            .map_or(outside_value(a), |(_, v)| v[p]),
+        _ => 0.0,
+    }
+}
