@@ -45,7 +45,7 @@ fn rows(dir: &Path) -> usize {
 
 #[test]
 fn a_run_killed_mid_way_and_resumed_matches_a_straight_run() {
-    let sheet = model("sheet.pm");
+    let sheet = model("coupled.pm");
     let straight = scratch("straight");
     let o = run(&[
         sheet.to_str().unwrap(),
@@ -102,7 +102,7 @@ fn a_run_killed_mid_way_and_resumed_matches_a_straight_run() {
 
 #[test]
 fn one_and_two_threads_give_identical_files() {
-    let sheet = model("sheet.pm");
+    let sheet = model("coupled.pm");
     let dirs: Vec<PathBuf> = ["1", "2"]
         .iter()
         .map(|n| {
@@ -119,7 +119,12 @@ fn one_and_two_threads_give_identical_files() {
             d
         })
         .collect();
-    for f in ["summary.csv", "cells_000040.vtp", "final.off"] {
+    for f in [
+        "summary.csv",
+        "cells_000040.vtp",
+        "grid_000040.vts",
+        "final.off",
+    ] {
         assert!(read(&dirs[0], f) == read(&dirs[1], f), "{f} differs");
     }
 }
@@ -369,4 +374,84 @@ fn snapshot_update_check_and_diff() {
         "{}",
         stderr(&o)
     );
+}
+
+fn counters(model_file: &Path, extra: &[&str], name: &str) -> serde_json::Value {
+    let d = scratch(name);
+    let o = run(&[
+        &[
+            model_file.to_str().unwrap(),
+            "-o",
+            d.to_str().unwrap(),
+            "--quiet",
+        ],
+        extra,
+    ]
+    .concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
+    json["counters"].clone()
+}
+
+#[test]
+fn each_scene_runs_only_the_effects_it_needs() {
+    // No tissue: no mechanics, no scatter, no gather, no rules; the chemistry every step.
+    let c = counters(&model("pure_rd.pm"), &[], "plan-rd");
+    assert_eq!(c["steps"], 200);
+    assert_eq!(c["chemistry"], 200);
+    for stage in ["mechanics", "scatter", "velocity", "gather", "cell_rules"] {
+        assert_eq!(c[stage], 0, "{stage} ran without a tissue");
+    }
+    // The default scene: scatter and gather every step, but no species is advected.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let c = counters(
+        &root.join("models/morphogen_growth.pm"),
+        &["--end", "0.01", "--frames", "1"],
+        "plan-mg",
+    );
+    assert_eq!(c["mechanics"], 100);
+    assert_eq!(c["chemistry"], 100);
+    assert_eq!(c["scatter"], 101, "once at the start and after every step");
+    assert_eq!(c["gather"], 101);
+    assert_eq!(c["velocity"], 0, "no species is advected");
+    // Advection: the velocity field with every scatter.
+    let c = counters(
+        &model("coupled.pm"),
+        &["--end", "0.01", "--frames", "1"],
+        "plan-adv",
+    );
+    assert_eq!(c["velocity"], c["scatter"]);
+    assert_eq!(c["velocity"], 101);
+    // A chemistry step of 1e-3 with dt = 1e-4: one chemistry step per 10 mechanics steps.
+    let c = counters(
+        &root.join("models/turing_sheet.pm"),
+        &["--end", "0.01", "--frames", "1"],
+        "plan-turing",
+    );
+    assert_eq!(c["mechanics"], 100);
+    assert_eq!(c["chemistry"], 10);
+}
+
+#[test]
+fn a_blow_up_on_the_grid_stops_with_exit_3_naming_species_and_node() {
+    let d = scratch("blowup");
+    let o = run(&[
+        model("blowup.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains("species `u` is inf")
+            && e.contains("step 18")
+            && e.contains("grid node (10, 10), x = 0, y = 0"),
+        "{e}"
+    );
+    // Frame 0 was written before; nothing after.
+    assert_eq!(rows(&d), 1);
+    let vts = String::from_utf8(read(&d, "grid_000000.vts")).unwrap();
+    assert!(vts.trim_end().ends_with("</VTKFile>"));
+    assert!(!d.join("grid_000001.vts").exists());
 }

@@ -3,7 +3,7 @@
 
 use super::cells::Layout;
 use super::exec::{KernelRef, Kernels};
-use super::grid::GridState;
+use super::grid::{GridState, StageError};
 use super::plan::Plan;
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{Action, CellRuleKind, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger};
@@ -58,15 +58,33 @@ impl StageTimers {
 }
 
 /// A value that is not a finite number: the run stops.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{quantity} is {value} at step {step} (t = {}) {place}", tidy(*time))]
+#[derive(Debug, Clone, PartialEq)]
 pub struct NumericalFailure {
     pub quantity: String,
-    pub value: f64,
+    /// The offending value (`None` when the failure is not one value, e.g. a stability limit).
+    pub value: Option<f64>,
     pub step: u64,
     pub time: f64,
     pub place: String,
 }
+
+impl std::fmt::Display for NumericalFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.value {
+            Some(v) => write!(f, "{} is {v}", self.quantity)?,
+            None => write!(f, "{}", self.quantity)?,
+        }
+        write!(
+            f,
+            " at step {} (t = {}) {}",
+            self.step,
+            tidy(self.time),
+            self.place
+        )
+    }
+}
+
+impl std::error::Error for NumericalFailure {}
 
 /// Why an engine could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -258,11 +276,11 @@ impl Engine {
 
     fn failure(&self, quantity: &str, message: String) -> NumericalFailure {
         NumericalFailure {
-            quantity: quantity.into(),
-            value: f64::NAN,
+            quantity: format!("{quantity} failed: {message};"),
+            value: None,
             step: self.step,
             time: self.time,
-            place: message,
+            place: String::new(),
         }
     }
 
@@ -310,7 +328,7 @@ impl Engine {
                 let (cx, cy) = t.centroid(p);
                 return Err(NumericalFailure {
                     quantity: format!("the rule value `{name}`"),
-                    value: t.columns[*col][p],
+                    value: Some(t.columns[*col][p]),
                     step: self.step,
                     time: self.time,
                     place: format!(
@@ -379,7 +397,20 @@ impl Engine {
                 let clock = Instant::now();
                 let ran = g
                     .chemistry(&self.ir, &self.kernels, &self.params, self.time, self.step)
-                    .map_err(|m| self.failure("the chemistry", m))?;
+                    .map_err(|e| match e {
+                        StageError::NonFinite {
+                            quantity,
+                            value,
+                            place,
+                        } => NumericalFailure {
+                            quantity,
+                            value: Some(value),
+                            step: self.step,
+                            time: self.time,
+                            place,
+                        },
+                        StageError::Other(m) => self.failure("the chemistry", m),
+                    })?;
                 self.counters.chemistry += ran as u64;
                 self.timers.chemistry += clock.elapsed();
                 Ok(())
@@ -410,7 +441,7 @@ impl Engine {
                 let p = t.offsets.partition_point(|&o| o <= v) - 1;
                 return Err(NumericalFailure {
                     quantity: name.into(),
-                    value: a[v],
+                    value: Some(a[v]),
                     step: self.step,
                     time: self.time,
                     place: format!(

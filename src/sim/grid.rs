@@ -35,6 +35,18 @@ pub struct NodeArrays {
     pub vy: Vec<f64>,
 }
 
+/// Why a grid stage stopped.
+#[derive(Debug)]
+pub enum StageError {
+    /// A value that is not a finite number.
+    NonFinite {
+        quantity: String,
+        value: f64,
+        place: String,
+    },
+    Other(String),
+}
+
 /// Boundary values per species and side (Dirichlet values or Neumann derivatives).
 type SideValues = Vec<[Option<Vec<f64>>; 4]>;
 
@@ -540,7 +552,7 @@ impl GridState {
         params: &[f64],
         t: f64,
         step: u64,
-    ) -> Result<bool, String> {
+    ) -> Result<bool, StageError> {
         // With chemistry_dt > dt the chemistry steps at the end of every `every`-th step,
         // covering the interval just ended.
         if step % self.every != 0 {
@@ -593,7 +605,7 @@ impl GridState {
         let interval = *chem_dt * *substeps as f64;
         let sub = chem
             .substeps(*chem_dt, &names, &inputs, ir.numerics.substep)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| StageError::Other(e.to_string()))?;
         let reactions = kernels
             .get(Role::Node)
             .map(|k| NodeReactions { k, nodes, params });
@@ -603,8 +615,23 @@ impl GridState {
             &inputs,
             reactions.as_ref().map(|r| r as &dyn Reactions),
         )
-        .map_err(|e| e.to_string())?;
-        chem.check_finite().map_err(|e| e.to_string())?;
+        .map_err(|e| StageError::Other(e.to_string()))?;
+        if let Err(crate::chemistry::ChemistryError::NonFinite {
+            species,
+            i,
+            j,
+            x,
+            y,
+            value,
+            ..
+        }) = chem.check_finite()
+        {
+            return Err(StageError::NonFinite {
+                quantity: format!("species `{}`", ir.species[species].name),
+                value,
+                place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
+            });
+        }
         Ok(true)
     }
 }
