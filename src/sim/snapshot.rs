@@ -10,7 +10,7 @@ pub fn sig6(v: f64) -> String {
         return format!("{}", if v == 0.0 { 0.0 } else { v });
     }
     let r: f64 = format!("{v:.5e}").parse().expect("a number");
-    format!("{r}")
+    super::output::number(r)
 }
 
 /// One frame's line.
