@@ -26,8 +26,9 @@ pub struct SpeciesStability {
     pub decay_ok: bool,
 }
 
-pub const DIFFUSION_LIMIT: f64 = 0.5;
-pub const DECAY_LIMIT: f64 = 2.0;
+// The limits and the numbers are the grid solver's (one definition for `check` and the run).
+pub use crate::chemistry::stability::{DECAY_LIMIT, DIFFUSION_LIMIT};
+use crate::chemistry::stability::{SpeciesBounds, diffusion_number};
 
 /// The (typical, largest, bounded) values a coefficient can take in the run.
 pub fn coefficient_range(ir: &ModelIr, c: &Coefficient) -> (f64, f64, bool) {
@@ -73,7 +74,8 @@ pub fn stability(ir: &ModelIr) -> Vec<SpeciesStability> {
     let mut out = Vec::new();
     for (si, s) in ir.species.iter().enumerate() {
         let (dtyp, dmax, bounded) = coefficient_range(ir, &s.diffusivity);
-        let factor = dt * (1.0 / (d.dx * d.dx) + s.anisotropy / (d.dy * d.dy));
+        // The number per unit D.
+        let factor = diffusion_number(d.dx, d.dy, 1.0, s.anisotropy, dt);
         // Largest decay rate over the places a reaction can be evaluated: inside and outside,
         // every cell type, kinetic coefficients at their largest values, concentrations 0 and 1.
         let mut rate: f64 = 0.0;
@@ -137,6 +139,22 @@ pub fn stability(ir: &ModelIr) -> Vec<SpeciesStability> {
         });
     }
     out
+}
+
+/// What the solver's stability guard needs per species, from the same search as `check`
+/// (largest D and decay rate; the speed is only known while running, so 0 here).
+pub fn species_bounds(ir: &ModelIr) -> Vec<SpeciesBounds> {
+    stability(ir)
+        .into_iter()
+        .zip(&ir.species)
+        .map(|(st, s)| SpeciesBounds {
+            species: st.species,
+            d_max: st.d_max,
+            anisotropy: s.anisotropy,
+            speed_max: 0.0,
+            decay_max: st.decay_rate,
+        })
+        .collect()
 }
 
 /// Bytes the run needs at the start: grid arrays, tissue, per-cell state.

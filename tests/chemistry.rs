@@ -767,3 +767,36 @@ fn bad_inputs_are_errors_that_say_what_and_where() {
         "chemistry: time step dt = 0 must be positive and finite"
     );
 }
+
+#[test]
+fn the_default_scene_bounds_from_check_drive_the_guard() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let ir = polymorph::lang::check::check_file(&path, &Default::default())
+        .unwrap()
+        .1
+        .ir
+        .unwrap();
+    let g = Grid::from_domain(&ir.domain).unwrap();
+    let bounds = polymorph::report::species_bounds(&ir);
+    let run = |dt| {
+        stability::check(
+            &g,
+            ir.numerics.diffusion,
+            ir.numerics.advection,
+            ir.numerics.reaction,
+            false,
+            dt,
+            &bounds,
+        )
+    };
+    // D at its cap of 64: 64 * 1e-4 * 2 / 0.09 = 0.142 at the model's dt.
+    assert_eq!(run(ir.numerics.chemistry_dt), Ok(1));
+    let err = run(4.0 * ir.numerics.chemistry_dt).unwrap_err();
+    assert_eq!(err.limit, Limit::Diffusion);
+    assert!(
+        err.to_string()
+            .starts_with("species `c1` would be unstable"),
+        "{err}"
+    );
+    assert!(err.to_string().contains("is 0.569"), "{err}");
+}

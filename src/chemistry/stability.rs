@@ -17,7 +17,7 @@ pub const DECAY_LIMIT: f64 = 2.0;
 
 /// D dt (1/dx^2 + alpha/dy^2).
 pub fn diffusion_number(dx: f64, dy: f64, d: f64, alpha: f64, dt: f64) -> f64 {
-    d * dt * (1.0 / (dx * dx) + alpha / (dy * dy))
+    d * (dt * (1.0 / (dx * dx) + alpha / (dy * dy)))
 }
 
 /// |v| dt (1/dx + 1/dy): bounds |vx| dt/dx + |vy| dt/dy for any direction of v.
