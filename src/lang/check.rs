@@ -1983,6 +1983,7 @@ impl<'a> Checker<'a> {
         );
         for s in self.species_names.clone() {
             grid_fields.push(format!("diffusivity_{s}"));
+            grid_fields.push(format!("grad_{s}"));
         }
         let mut seen_list: HashMap<String, Span> = HashMap::new();
         for l in lists {

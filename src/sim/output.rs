@@ -269,6 +269,29 @@ fn write_grid(path: &Path, engine: &Engine) -> io::Result<()> {
                 Some(a) => Data::Borrowed(a),
                 None => Data::Owned(vec![ir.species[s].diffusivity.outside; n]),
             }
+        } else if let Some(s) = ir
+            .species
+            .iter()
+            .position(|s| format!("grad_{}", s.name) == *name)
+        {
+            // Central differences inside, one-sided on the edge (as the gather uses).
+            let geom = crate::coupling::GridGeometry {
+                nx: d.nx,
+                ny: d.ny,
+                x0: d.x0,
+                y0: d.y0,
+                dx: d.dx,
+                dy: d.dy,
+            };
+            let c = g.chem.concentration(s);
+            let mut v = Vec::with_capacity(2 * n);
+            for j in 0..d.ny {
+                for i in 0..d.nx {
+                    let (gx, gy) = crate::coupling::node_gradient(&geom, c, i, j);
+                    v.extend([gx, gy]);
+                }
+            }
+            Data::Vec2(v)
         } else if name == "parent" {
             Data::Ints(parent())
         } else if name == "inside" {

@@ -27,4 +27,4 @@ rules {
   acceleration = 300 * grad(b)
   growth_rate = cell.growth_rate * (1 + a)
 }
-output { cells = [area, type, a, b, k]; grid = [a, b, k, parent, inside, velocity, diffusivity_a] }
+output { cells = [area, type, a, b, k]; grid = [a, b, k, parent, inside, velocity, diffusivity_a, grad_b] }
