@@ -361,13 +361,17 @@ fn load_model(
 }
 
 fn cmd_run(args: RunArgs) -> i32 {
+    match pool(args.threads) {
+        Ok(p) => p.install(|| run_in_pool(args)),
+        Err(c) => c,
+    }
+}
+
+fn run_in_pool(args: RunArgs) -> i32 {
     use polymorph::sim::checkpoint;
     use polymorph::sim::engine::Engine;
     use polymorph::sim::output::RunFolder;
     use polymorph::sim::run::{self as runner, Request, RunError};
-    if let Err(c) = set_threads(args.threads) {
-        return c;
-    }
     // The request: from the command line, or from the folder being resumed.
     let (request, dir) = match &args.resume {
         Some(dir) => {
@@ -586,27 +590,31 @@ fn request_for(
     })
 }
 
-fn set_threads(threads: Option<usize>) -> Result<(), i32> {
+/// The worker pool a run's stages share. The whole run executes inside it, so that every
+/// parallel stage starts from a worker (no hand-over from the main thread at each stage).
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
+    let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         if n == 0 {
             eprintln!("error: --threads must be at least 1");
             return Err(exit::USAGE);
         }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            eprintln!("error: cannot start {n} threads: {e}");
-            return Err(exit::USAGE);
-        }
+        b = b.num_threads(n);
     }
-    Ok(())
+    b.build().map_err(|e| {
+        eprintln!("error: cannot start the worker threads: {e}");
+        exit::USAGE
+    })
 }
 
 fn cmd_snapshot(args: SnapshotArgs) -> i32 {
-    if let Err(c) = set_threads(args.threads) {
-        return c;
+    match pool(args.threads) {
+        Ok(p) => p.install(|| snapshot_in_pool(args)),
+        Err(c) => c,
     }
+}
+
+fn snapshot_in_pool(args: SnapshotArgs) -> i32 {
     let request = match request_for(
         &args.model,
         &args.set,
