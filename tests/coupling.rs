@@ -45,6 +45,41 @@ fn assert_parents(g: &GridGeometry, t: &Tissue, c: &Coupling, what: &str) {
     }
 }
 
+#[test]
+fn first_node_at_or_after_agrees_with_comparing_every_node() {
+    let g = GridGeometry::new(7, 5, -0.3, 0.1, 0.1, 0.7).unwrap();
+    let on_node = g.node_x(3);
+    for v in [
+        -1.0,
+        -0.3,
+        -0.2,
+        0.0,
+        on_node,
+        on_node + 1e-17,
+        0.3,
+        0.31,
+        5.0,
+    ] {
+        let expect = (0..g.nx).find(|&i| g.node_x(i) >= v).unwrap_or(g.nx);
+        assert_eq!(g.first_col_at_or_after(v), expect, "x = {v}");
+        let expect = (0..g.ny).find(|&j| g.node_y(j) >= v).unwrap_or(g.ny);
+        assert_eq!(g.first_row_at_or_after(v), expect, "y = {v}");
+    }
+    assert_eq!(g.first_col_at_or_after(f64::NEG_INFINITY), 0);
+    assert_eq!(g.first_col_at_or_after(f64::INFINITY), g.nx);
+    // Spacing below the origin's rounding step: nodes coincide in groups, and the guess from
+    // the scaled offset is several nodes off (the binary-search path).
+    let g = GridGeometry::new(64, 64, 1e6, -1e6, 3e-11, 7e-11).unwrap();
+    for k in 0..200 {
+        let v = 1e6 + (k as f64 - 50.0) * 1.3e-11;
+        let expect = (0..g.nx).find(|&i| g.node_x(i) >= v).unwrap_or(g.nx);
+        assert_eq!(g.first_col_at_or_after(v), expect, "x = {v}");
+        let v = -1e6 + (k as f64 - 50.0) * 2.9e-11;
+        let expect = (0..g.ny).find(|&j| g.node_y(j) >= v).unwrap_or(g.ny);
+        assert_eq!(g.first_row_at_or_after(v), expect, "y = {v}");
+    }
+}
+
 /// A star-shaped polygon: increasing angles, radii in [0.4 r, r].
 fn star(rng: &mut ChaCha8Rng, cx: f64, cy: f64, r: f64, n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut angles: Vec<f64> = (0..n)

@@ -11,6 +11,8 @@ use crate::mechanics::Tissue;
 use crate::mechanics::tissue::polygon_centroid;
 use rayon::prelude::*;
 
+/// Cells per task of the gather.
+const CELL_TASK: usize = 256;
 /// Target nodes per task when the runs are built.
 const RUN_PASS: usize = 65536;
 
@@ -28,31 +30,37 @@ impl Runs {
     pub(crate) fn build(&mut self, g: &GridGeometry, parent: &[u32], cells: usize) {
         let nx = g.nx;
         let rows = RUN_PASS.div_ceil(nx).max(1);
-        let parts: Vec<Vec<(u32, u32, u32)>> = parent
-            .par_chunks(rows * nx)
-            .enumerate()
-            .map(|(b, chunk)| {
-                let mut v = Vec::new();
-                for (r, row) in chunk.chunks(nx).enumerate() {
-                    let base = (b * rows + r) * nx;
-                    let mut i = 0;
-                    while i < nx {
-                        let p = row[i];
-                        if p == NO_PARENT {
-                            i += 1;
-                            continue;
-                        }
-                        let mut k = i + 1;
-                        while k < nx && row[k] == p {
-                            k += 1;
-                        }
-                        v.push((p, (base + i) as u32, (k - i) as u32));
-                        i = k;
+        let runs_of = |b: usize, chunk: &[u32]| {
+            let mut v = Vec::new();
+            for (r, row) in chunk.chunks(nx).enumerate() {
+                let base = (b * rows + r) * nx;
+                let mut i = 0;
+                while i < nx {
+                    let p = row[i];
+                    if p == NO_PARENT {
+                        i += 1;
+                        continue;
                     }
+                    let mut k = i + 1;
+                    while k < nx && row[k] == p {
+                        k += 1;
+                    }
+                    v.push((p, (base + i) as u32, (k - i) as u32));
+                    i = k;
                 }
-                v
-            })
-            .collect();
+            }
+            v
+        };
+        // Small grids inline: rayon's dispatch would cost more than the pass.
+        let parts: Vec<Vec<(u32, u32, u32)>> = if parent.len() <= rows * nx {
+            vec![runs_of(0, parent)]
+        } else {
+            parent
+                .par_chunks(rows * nx)
+                .enumerate()
+                .map(|(b, chunk)| runs_of(b, chunk))
+                .collect()
+        };
         // Stable counting sort by cell: each cell's runs stay in node order.
         self.start.clear();
         self.start.resize(cells + 1, 0);
@@ -186,58 +194,63 @@ pub(crate) fn gather(
     check_len("grid field", g.len(), field.len())?;
     check_len("per-cell means", cells, mean.len())?;
     let nx = g.nx;
+    let sum = |p: usize, with_grad: bool| {
+        let (mut s, mut sx, mut sy, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for r in runs.start[p]..runs.start[p + 1] {
+            let k0 = runs.node[r] as usize;
+            let len = runs.len[r] as usize;
+            if with_grad {
+                let (i0, j) = (k0 % nx, k0 / nx);
+                for i in i0..i0 + len {
+                    let (a, b) = node_gradient(g, field, i, j);
+                    s += field[j * nx + i];
+                    sx += a;
+                    sy += b;
+                }
+            } else {
+                for &v in &field[k0..k0 + len] {
+                    s += v;
+                }
+            }
+            n += len;
+        }
+        if n > 0 {
+            let n = n as f64;
+            (s / n, sx / n, sy / n)
+        } else {
+            let (x, y) = sample_point(t, p);
+            bilinear(g, field, x, y)
+        }
+    };
+    // Few cells inline: rayon's dispatch would cost more than the sums.
+    let serial = cells <= CELL_TASK;
     match grad {
         None => {
-            mean.par_iter_mut()
-                .enumerate()
-                .with_min_len(64)
-                .for_each(|(p, m)| {
-                    let (mut s, mut n) = (0.0, 0usize);
-                    for r in runs.start[p]..runs.start[p + 1] {
-                        let k0 = runs.node[r] as usize;
-                        let len = runs.len[r] as usize;
-                        for &v in &field[k0..k0 + len] {
-                            s += v;
-                        }
-                        n += len;
-                    }
-                    *m = if n > 0 {
-                        s / n as f64
-                    } else {
-                        let (x, y) = sample_point(t, p);
-                        bilinear(g, field, x, y).0
-                    };
-                });
+            if serial {
+                for (p, m) in mean.iter_mut().enumerate() {
+                    *m = sum(p, false).0;
+                }
+            } else {
+                mean.par_iter_mut()
+                    .enumerate()
+                    .with_min_len(CELL_TASK)
+                    .for_each(|(p, m)| *m = sum(p, false).0);
+            }
         }
         Some((gx, gy)) => {
             check_len("per-cell x gradients", cells, gx.len())?;
             check_len("per-cell y gradients", cells, gy.len())?;
-            mean.par_iter_mut()
-                .zip(gx.par_iter_mut().zip(gy.par_iter_mut()))
-                .enumerate()
-                .with_min_len(64)
-                .for_each(|(p, (m, (mx, my)))| {
-                    let (mut s, mut sx, mut sy, mut n) = (0.0, 0.0, 0.0, 0usize);
-                    for r in runs.start[p]..runs.start[p + 1] {
-                        let k0 = runs.node[r] as usize;
-                        let len = runs.len[r] as usize;
-                        let (i0, j) = (k0 % nx, k0 / nx);
-                        for i in i0..i0 + len {
-                            let (a, b) = node_gradient(g, field, i, j);
-                            s += field[j * nx + i];
-                            sx += a;
-                            sy += b;
-                        }
-                        n += len;
-                    }
-                    (*m, *mx, *my) = if n > 0 {
-                        let n = n as f64;
-                        (s / n, sx / n, sy / n)
-                    } else {
-                        let (x, y) = sample_point(t, p);
-                        bilinear(g, field, x, y)
-                    };
-                });
+            if serial {
+                for (p, (m, (mx, my))) in mean.iter_mut().zip(gx.iter_mut().zip(gy)).enumerate() {
+                    (*m, *mx, *my) = sum(p, true);
+                }
+            } else {
+                mean.par_iter_mut()
+                    .zip(gx.par_iter_mut().zip(gy.par_iter_mut()))
+                    .enumerate()
+                    .with_min_len(CELL_TASK)
+                    .for_each(|(p, (m, (mx, my)))| (*m, *mx, *my) = sum(p, true));
+            }
         }
     }
     Ok(())

@@ -126,24 +126,46 @@ impl GridGeometry {
     }
 }
 
-/// Smallest k in 0..=n with k == n or origin + k spacing >= v. The division only guesses; the
-/// guess is corrected against the exact node coordinates (which are non-decreasing in k), so
-/// the answer agrees with comparing v to every node.
+/// Smallest k in 0..=n with k == n or origin + k spacing >= v. The scaled offset only
+/// guesses k; the guess is checked against the exact node coordinates (non-decreasing in k)
+/// and corrected by one step, or by a binary search where rounding put it farther off, so
+/// the answer agrees with comparing v to every node. (Plain `while` corrections get
+/// vectorised by the compiler into a block search that costs ten times more here.)
 #[inline]
 fn first_at_or_after(v: f64, origin: f64, spacing: f64, n: usize) -> usize {
-    let t = ((v - origin) / spacing).ceil();
-    let mut k = if t >= n as f64 {
+    // k <= n < 2^32 (checked grids): the u32 conversion is one instruction and exact.
+    let at = |k: usize| origin + (k as u32) as f64 * spacing;
+    let t = (v - origin) * (1.0 / spacing);
+    let k = if t >= n as f64 {
         n
     } else if t > 0.0 {
         t as usize
     } else {
         0
     };
-    while k > 0 && origin + (k - 1) as f64 * spacing >= v {
-        k -= 1;
+    // Smallest m in lo..=hi with at(m) >= v, given that hi is such an m (or hi == n).
+    let search = |mut lo: usize, mut hi: usize| {
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if at(mid) >= v {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        lo
+    };
+    if k > 0 && at(k - 1) >= v {
+        if k == 1 || at(k - 2) < v {
+            return k - 1;
+        }
+        return search(0, k - 2);
     }
-    while k < n && origin + k as f64 * spacing < v {
-        k += 1;
+    if k < n && at(k) < v {
+        if k + 1 == n || at(k + 1) >= v {
+            return k + 1;
+        }
+        return search(k + 2, n);
     }
     k
 }

@@ -25,6 +25,8 @@ use rayon::prelude::*;
 const VERTEX_PASS: usize = 8192;
 /// Target nodes per band of rows (the unit of parallel work).
 const BAND_NODES: usize = 65536;
+/// Cells per task of the per-cell pass.
+const CELL_PASS: usize = 1024;
 /// Nodes per task of [`fill`].
 const FILL_PASS: usize = 16384;
 
@@ -41,6 +43,8 @@ pub(crate) struct Scratch {
     /// CSR from bands to the cells that reach them, in increasing cell order.
     band_start: Vec<usize>,
     band_cells: Vec<u32>,
+    /// The band scratch when the grid is a single band (run inline).
+    band: BandScratch,
 }
 
 impl Scratch {
@@ -52,12 +56,13 @@ impl Scratch {
             cell_rows: Vec::new(),
             band_start: Vec::new(),
             band_cells: Vec::new(),
+            band: BandScratch::default(),
         }
     }
 }
 
 /// Per band task: the crossings of one cell, grouped by row.
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 struct BandScratch {
     start: Vec<u32>,
     cursor: Vec<u32>,
@@ -110,21 +115,18 @@ pub(crate) fn scatter(
     // Each vertex's first row at or above it: edge (a, b) crosses exactly the rows
     // min(vrow) .. max(vrow), the same rows for which (y_a > y_j) != (y_b > y_j).
     s.vrow.resize(t.vertex_count(), 0);
-    let first_bad = s
-        .vrow
-        .par_chunks_mut(VERTEX_PASS)
-        .zip(t.x.par_chunks(VERTEX_PASS).zip(t.y.par_chunks(VERTEX_PASS)))
-        .enumerate()
-        .filter_map(|(c, (rows, (xs, ys)))| {
-            for k in 0..rows.len() {
-                if !(xs[k].is_finite() && ys[k].is_finite()) {
-                    return Some(c * VERTEX_PASS + k);
-                }
-                rows[k] = g.first_row_at_or_after(ys[k]) as u32;
-            }
-            None
-        })
-        .min();
+    // Small work runs inline: rayon's dispatch would cost more than it saves (the result
+    // does not depend on the partition either way).
+    let first_bad = if t.vertex_count() <= VERTEX_PASS {
+        vertex_rows(g, 0, &mut s.vrow, &t.x, &t.y)
+    } else {
+        s.vrow
+            .par_chunks_mut(VERTEX_PASS)
+            .zip(t.x.par_chunks(VERTEX_PASS).zip(t.y.par_chunks(VERTEX_PASS)))
+            .enumerate()
+            .filter_map(|(c, (rows, (xs, ys)))| vertex_rows(g, c * VERTEX_PASS, rows, xs, ys))
+            .min()
+    };
     if let Some(v) = first_bad {
         return Err(CouplingError::NonFiniteVertex {
             vertex: v,
@@ -137,15 +139,22 @@ pub(crate) fn scatter(
     let cells = t.cell_count();
     s.cell_rows.resize(cells, (0, 0));
     let vrow = &s.vrow;
-    s.cell_rows
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(p, r)| {
-            *r = vrow[t.range(p)]
-                .iter()
-                .fold((u32::MAX, 0), |(lo, hi), &k| (lo.min(k), hi.max(k)));
-        });
+    let rows_of = |p: usize| {
+        vrow[t.range(p)]
+            .iter()
+            .fold((u32::MAX, 0), |(lo, hi), &k| (lo.min(k), hi.max(k)))
+    };
+    if cells <= CELL_PASS {
+        for (p, r) in s.cell_rows.iter_mut().enumerate() {
+            *r = rows_of(p);
+        }
+    } else {
+        s.cell_rows
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CELL_PASS)
+            .for_each(|(p, r)| *r = rows_of(p));
+    }
 
     // Bucket the cells by the bands of rows they reach (cell order kept within a band).
     let br = s.band_rows;
@@ -174,27 +183,52 @@ pub(crate) fn scatter(
     }
 
     let (cell_rows, band_start, band_cells) = (&s.cell_rows, &s.band_start, &s.band_cells);
-    parent
-        .par_chunks_mut(br * nx)
-        .zip(s.marked.par_chunks_mut(br))
-        .enumerate()
-        .for_each_init(BandScratch::default, |bs, (b, (par, marked))| {
-            // Clear what the last scatter wrote, and only that.
-            for (r, m) in marked.iter_mut().enumerate() {
-                let (lo, hi) = (m.0 as usize, m.1 as usize);
-                if lo < hi {
-                    par[r * nx + lo..r * nx + hi].fill(NO_PARENT);
-                }
-                *m = (u32::MAX, 0);
+    let band = |b: usize, par: &mut [u32], marked: &mut [(u32, u32)], bs: &mut BandScratch| {
+        // Clear what the last scatter wrote, and only that.
+        for (r, m) in marked.iter_mut().enumerate() {
+            let (lo, hi) = (m.0 as usize, m.1 as usize);
+            if lo < hi {
+                par[r * nx + lo..r * nx + hi].fill(NO_PARENT);
             }
-            let j0 = b * br;
-            let j1 = (j0 + br).min(ny);
-            for &p in &band_cells[band_start[b]..band_start[b + 1]] {
-                let p = p as usize;
-                rasterise(g, t, p, vrow, cell_rows[p], j0..j1, par, marked, bs);
-            }
-        });
+            *m = (u32::MAX, 0);
+        }
+        let j0 = b * br;
+        let j1 = (j0 + br).min(ny);
+        for &p in &band_cells[band_start[b]..band_start[b + 1]] {
+            let p = p as usize;
+            rasterise(g, t, p, vrow, cell_rows[p], j0..j1, par, marked, bs);
+        }
+    };
+    if nb == 1 {
+        band(0, parent, &mut s.marked, &mut s.band);
+    } else {
+        parent
+            .par_chunks_mut(br * nx)
+            .zip(s.marked.par_chunks_mut(br))
+            .enumerate()
+            .for_each_init(BandScratch::default, |bs, (b, (par, marked))| {
+                band(b, par, marked, bs)
+            });
+    }
     Ok(())
+}
+
+/// Each vertex's first row at or above it, for the vertices `first..` given; the first
+/// vertex with a non-finite position, if any.
+fn vertex_rows(
+    g: &GridGeometry,
+    first: usize,
+    rows: &mut [u32],
+    xs: &[f64],
+    ys: &[f64],
+) -> Option<usize> {
+    for k in 0..rows.len() {
+        if !(xs[k].is_finite() && ys[k].is_finite()) {
+            return Some(first + k);
+        }
+        rows[k] = g.first_row_at_or_after(ys[k]) as u32;
+    }
+    None
 }
 
 /// Marks the nodes of cell `p` in the rows `band` (the band's rows of the parent array are
@@ -315,25 +349,29 @@ pub fn fill(
             got: out.len(),
         });
     }
-    let first_bad = out
-        .par_chunks_mut(FILL_PASS)
-        .zip(parent.par_chunks(FILL_PASS))
-        .enumerate()
-        .filter_map(|(c, (o, pa))| {
-            let mut bad = None;
-            for (k, (o, &p)) in o.iter_mut().zip(pa).enumerate() {
-                *o = if p == NO_PARENT {
-                    outside
-                } else if let Some(&v) = per_cell.get(p as usize) {
-                    v
-                } else {
-                    bad = bad.or(Some(c * FILL_PASS + k));
-                    outside
-                };
-            }
-            bad
-        })
-        .min();
+    let fill_chunk = |c: usize, o: &mut [f64], pa: &[u32]| {
+        let mut bad = None;
+        for (k, (o, &p)) in o.iter_mut().zip(pa).enumerate() {
+            *o = if p == NO_PARENT {
+                outside
+            } else if let Some(&v) = per_cell.get(p as usize) {
+                v
+            } else {
+                bad = bad.or(Some(c * FILL_PASS + k));
+                outside
+            };
+        }
+        bad
+    };
+    let first_bad = if parent.len() <= FILL_PASS {
+        fill_chunk(0, out, parent)
+    } else {
+        out.par_chunks_mut(FILL_PASS)
+            .zip(parent.par_chunks(FILL_PASS))
+            .enumerate()
+            .filter_map(|(c, (o, pa))| fill_chunk(c, o, pa))
+            .min()
+    };
     match first_bad {
         Some(node) => Err(CouplingError::BadParent {
             node,
@@ -353,44 +391,17 @@ pub(crate) fn fill_inside(parent: &[u32], out: &mut [f64]) -> Result<(), Couplin
             got: out.len(),
         });
     }
-    out.par_chunks_mut(FILL_PASS)
-        .zip(parent.par_chunks(FILL_PASS))
-        .for_each(|(o, pa)| {
-            for (o, &p) in o.iter_mut().zip(pa) {
-                *o = if p == NO_PARENT { 0.0 } else { 1.0 };
-            }
-        });
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn first_index_agrees_with_comparing_every_node() {
-        let g = GridGeometry::new(7, 5, -0.3, 0.1, 0.1, 0.7).unwrap();
-        for v in [
-            -1.0,
-            -0.3,
-            -0.2,
-            0.0,
-            0.1 * 3.0 - 0.3,
-            0.3,
-            0.31,
-            5.0,
-            f64::INFINITY,
-        ] {
-            let expect = (0..g.nx).find(|&i| g.node_x(i) >= v).unwrap_or(g.nx);
-            assert_eq!(g.first_col_at_or_after(v), expect, "x = {v}");
+    let fill_chunk = |o: &mut [f64], pa: &[u32]| {
+        for (o, &p) in o.iter_mut().zip(pa) {
+            *o = if p == NO_PARENT { 0.0 } else { 1.0 };
         }
-        assert_eq!(g.first_col_at_or_after(f64::NEG_INFINITY), 0);
+    };
+    if parent.len() <= FILL_PASS {
+        fill_chunk(out, parent);
+    } else {
+        out.par_chunks_mut(FILL_PASS)
+            .zip(parent.par_chunks(FILL_PASS))
+            .for_each(|(o, pa)| fill_chunk(o, pa));
     }
-
-    #[test]
-    fn insertion_sort_sorts() {
-        let mut v = [3.0, -1.0, 2.0, 2.0, f64::NEG_INFINITY, 0.5];
-        insertion_sort(&mut v);
-        assert_eq!(v, [f64::NEG_INFINITY, -1.0, 0.5, 2.0, 2.0, 3.0]);
-    }
+    Ok(())
 }
