@@ -2,6 +2,7 @@
 //! growth from one cell, and bitwise determinism across thread counts.
 
 use polymorph::io::off;
+use polymorph::mechanics::contact;
 use polymorph::mechanics::forces::Walls;
 use polymorph::mechanics::random::{Purpose, Streams, lognormal};
 use polymorph::mechanics::tissue::point_in_polygon;
@@ -461,4 +462,97 @@ fn the_final_state_round_trips_through_off() {
     assert_eq!(u.y, t.y);
     assert_eq!(u.phase, t.phase);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A touching sheet with every vertex moved by up to `amp` in x and y and given a velocity of
+/// up to 1 per component (a splitmix64 stream, so the sheet is the same on every run).
+fn jittered_sheet(rows: usize, cols: usize, amp: f64) -> Tissue {
+    let mut t = Tissue::hexagonal(rows, cols, 0.6, 0.0, 0.0, 0.01, 0.1);
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for v in 0..t.vertex_count() {
+        t.x[v] += amp * uniform();
+        t.y[v] += amp * uniform();
+        t.vx[v] = uniform();
+        t.vy[v] = uniform();
+    }
+    t
+}
+
+/// The contact accelerations and interaction count of `t` along `path`.
+fn contact_along(
+    t: &Tissue,
+    params: &MechParams,
+    inputs: &CellInputs,
+    path: contact::Path,
+) -> (Vec<u64>, Vec<u64>, usize) {
+    let mut topo = contact::Topology::default();
+    topo.build(t);
+    let mut list = contact::CellList::default();
+    let reach = polymorph::mechanics::step::max_edge(t) + params.drmax();
+    list.build(t, &topo, reach);
+    let n = t.vertex_count();
+    // Non-zero starting accelerations, as the forces stage leaves them.
+    let mut ax: Vec<f64> = (0..n).map(|v| (v % 7) as f64 * 0.25).collect();
+    let mut ay: Vec<f64> = (0..n).map(|v| (v % 5) as f64 * -0.5).collect();
+    let mut scratch = contact::ContactScratch::default();
+    let count = contact::contact_forces_with(
+        t,
+        &topo,
+        &list,
+        inputs,
+        params,
+        &mut scratch,
+        &mut ax,
+        &mut ay,
+        Some(path),
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+    (bits(&ax), bits(&ay), count)
+}
+
+#[test]
+fn every_contact_path_gives_the_same_bits() {
+    use contact::Path;
+    let paths = [Path::Scalar, Path::Avx2, Path::Avx512];
+    let available: Vec<Path> = paths.into_iter().filter(|p| p.available()).collect();
+    // Plain contact; then with friction, self-contact checks (lmin < h) and a rigid cell.
+    let mut self_params = MechParams::default();
+    self_params.lmin = 0.005;
+    let mut t2 = jittered_sheet(9, 11, 0.006);
+    t2.rigid[40] = true;
+    let mut with_friction = no_growth();
+    with_friction.friction = PairField::Uniform(0.3);
+    let cases = [
+        (
+            jittered_sheet(12, 15, 0.006),
+            MechParams::default(),
+            no_growth(),
+        ),
+        (t2, self_params, with_friction),
+    ];
+    for (t, params, inputs) in &cases {
+        let reference = contact_along(t, params, inputs, Path::Scalar);
+        // Each vertex touches about two edges: the sheet is in contact everywhere.
+        assert!(
+            reference.2 > t.vertex_count(),
+            "{} contacts for {} vertices",
+            reference.2,
+            t.vertex_count()
+        );
+        for &path in &available {
+            let got = contact_along(t, params, inputs, path);
+            assert_eq!(got.2, reference.2, "{path:?}: interaction count");
+            assert!(got.0 == reference.0, "{path:?}: x accelerations differ");
+            assert!(got.1 == reference.1, "{path:?}: y accelerations differ");
+        }
+    }
+    eprintln!("paths compared: {available:?}");
 }

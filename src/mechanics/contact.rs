@@ -899,9 +899,11 @@ mod simd512 {
                 let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
                 let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(touch, d2, drmax2);
                 // SAFETY: as for the lanes (`sorted` has n + PAD entries).
-                let vs =
-                    unsafe { _mm256_maskz_loadu_epi32(valid, s.sorted.as_ptr().add(p).cast()) };
-                let vs = _mm512_cvtepu32_epi64(vs);
+                // (The 512-bit masked load: the 256-bit one would need AVX-512VL.)
+                let vs = unsafe {
+                    _mm512_maskz_loadu_epi32(valid.into(), s.sorted.as_ptr().add(p).cast())
+                };
+                let vs = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(vs));
                 let keep = _mm512_mask_cmpneq_epi64_mask(touch, vs, ex[0]);
                 let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[1]);
                 let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[2]);
