@@ -741,6 +741,20 @@ mod simd {
                 let wy = _mm256_sub_pd(y0, load(lane::Y));
                 let dr2 = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
                 let far = _mm256_cmp_pd::<_CMP_GT_OQ>(dr2, reach2);
+                // SAFETY: p + 4 <= hi + PAD <= sorted.len(), as for the lanes.
+                let vs = unsafe { _mm_loadu_si128(s.sorted.as_ptr().add(p).cast()) };
+                let same = |e| _mm_cmpeq_epi32(vs, e);
+                let excluded = _mm_or_si128(_mm_or_si128(same(ex[0]), same(ex[1])), same(ex[2]));
+                // Widened to 64-bit lanes (all ones stay all ones).
+                let excluded = _mm256_cvtepi32_epi64(excluded);
+                let far = _mm256_or_pd(far, _mm256_castsi256_pd(excluded));
+                let rem = hi - p;
+                let valid = if rem >= 4 { 15 } else { (1 << rem) - 1 };
+                if !_mm256_movemask_pd(far) as usize & valid == 0 {
+                    // No candidate within reach: the narrow phase would keep none.
+                    p += 4;
+                    continue;
+                }
                 // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
                 let edge = |ekx: usize, eky: usize, ekk: usize| {
                     let (ex, ey) = (load(ekx), load(eky));
@@ -767,15 +781,7 @@ mod simd {
                     _mm256_cmp_pd::<_CMP_GE_OQ>(d2, drmax2),
                 );
                 let places = _mm256_add_epi64(_mm256_set1_epi64x(p as i64), offsets);
-                // SAFETY: p + 4 <= hi + PAD <= sorted.len(), as for the lanes.
-                let vs = unsafe { _mm_loadu_si128(s.sorted.as_ptr().add(p).cast()) };
-                let same = |e| _mm_cmpeq_epi32(vs, e);
-                let excluded = _mm_or_si128(_mm_or_si128(same(ex[0]), same(ex[1])), same(ex[2]));
-                // Widened to 64-bit lanes (all ones stay all ones).
-                let excluded = _mm256_cvtepi32_epi64(excluded);
-                let reject = _mm256_or_pd(_mm256_or_pd(far, miss), _mm256_castsi256_pd(excluded));
-                let rem = hi - p;
-                let valid = if rem >= 4 { 15 } else { (1 << rem) - 1 };
+                let reject = _mm256_or_pd(far, miss);
                 let keep = !_mm256_movemask_pd(reject) as usize & valid;
                 // Compact the kept lanes to the front (each 64-bit lane is two 32-bit ones)
                 // and store all four at `nh`: nh + 4 <= places + PAD.
@@ -874,6 +880,20 @@ mod simd512 {
                 let wy = _mm512_sub_pd(y0, load(lane::Y));
                 let dr2 = _mm512_add_pd(_mm512_mul_pd(wx, wx), _mm512_mul_pd(wy, wy));
                 let near = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(valid, dr2, reach2);
+                // SAFETY: as for the lanes (`sorted` has n + PAD entries).
+                // (The 512-bit masked load: the 256-bit one would need AVX-512VL.)
+                let vs = unsafe {
+                    _mm512_maskz_loadu_epi32(valid.into(), s.sorted.as_ptr().add(p).cast())
+                };
+                let vs = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(vs));
+                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[0]);
+                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[1]);
+                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[2]);
+                if near == 0 {
+                    // No candidate within reach: the narrow phase would keep none.
+                    p += 8;
+                    continue;
+                }
                 // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
                 let edge = |ekx: usize, eky: usize, ekk: usize| {
                     let (ex, ey) = (load(ekx), load(eky));
@@ -896,17 +916,8 @@ mod simd512 {
                 let dy = _mm512_mask_blend_pd(pick_b, a.3, b.3);
                 let d2 = _mm512_mask_blend_pd(pick_b, a.4, b.4);
                 // Not (xi > 1 or d2 >= drmax^2).
-                let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
-                let touch = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(touch, d2, drmax2);
-                // SAFETY: as for the lanes (`sorted` has n + PAD entries).
-                // (The 512-bit masked load: the 256-bit one would need AVX-512VL.)
-                let vs = unsafe {
-                    _mm512_maskz_loadu_epi32(valid.into(), s.sorted.as_ptr().add(p).cast())
-                };
-                let vs = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(vs));
-                let keep = _mm512_mask_cmpneq_epi64_mask(touch, vs, ex[0]);
-                let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[1]);
-                let keep = _mm512_mask_cmpneq_epi64_mask(keep, vs, ex[2]);
+                let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
+                let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(keep, d2, drmax2);
                 let places = _mm512_add_epi64(_mm512_set1_epi64(p as i64), offsets);
                 let picks = _mm512_maskz_mov_epi64(pick_b, _mm512_set1_epi64(-1));
                 // SAFETY: every lane of `hits` has room for nh + 8 values (asserted above, and
