@@ -32,14 +32,17 @@ fn relaxed(rows: usize, cols: usize) -> (Mechanics, Tissue, Streams, usize) {
 }
 
 fn sheet(c: &mut Criterion, name: &str, rows: usize, cols: usize) {
-    let (mut m, mut t, s, mut k) = relaxed(rows, cols);
+    // As `polymorph run` does: the step runs inside the worker pool (RAYON_NUM_THREADS
+    // threads), so its parallel stages start from a worker.
+    let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
+    let (mut m, mut t, s, mut k) = pool.install(|| relaxed(rows, cols));
     let inputs = CellInputs::defaults(0.0, 1e9);
     let mut g = c.benchmark_group("mechanics");
     g.throughput(Throughput::Elements(t.vertex_count() as u64));
     g.sample_size(20);
     g.bench_function(name, |b| {
         b.iter(|| {
-            let e = m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
+            let e = pool.install(|| m.step(&mut t, &inputs, DT, k as f64 * DT, &s));
             k += 1;
             black_box(e.contacts)
         })
