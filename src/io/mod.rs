@@ -1,3 +1,5 @@
 pub mod cells;
 pub mod off;
+pub mod render;
 pub mod vtk;
+pub mod vtk_read;
