@@ -1079,6 +1079,9 @@ fn draw_rest(
 type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// A cell's vertices and its colour.
+type ColouredPolygon = (Vec<(f64, f64)>, [u8; 3]);
+
 fn draw_cells(
     chart: &mut Chart,
     c: &CellsFrame,
@@ -1093,7 +1096,7 @@ fn draw_cells(
             }
         }
     };
-    let polys: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..c.cell_count())
+    let polys: Vec<ColouredPolygon> = (0..c.cell_count())
         .filter_map(|p| {
             let pts: Vec<(f64, f64)> = c.polygon(p).iter().map(|&v| (c.x[v], c.y[v])).collect();
             (pts.len() >= 3 && pts.iter().all(|(x, y)| x.is_finite() && y.is_finite()))

@@ -260,10 +260,10 @@ pub fn read_vts(path: &Path) -> Result<GridFrame, ReadError> {
     let (px, py) = read_points(piece, &header, n).map_err(&fail)?;
     let xs: Vec<f64> = px[..nx].to_vec();
     let ys: Vec<f64> = (0..ny).map(|j| py[j * nx]).collect();
-    for j in 0..ny {
-        for i in 0..nx {
+    for (j, &yj) in ys.iter().enumerate() {
+        for (i, &xi) in xs.iter().enumerate() {
             let k = j * nx + i;
-            if px[k].to_bits() != xs[i].to_bits() || py[k].to_bits() != ys[j].to_bits() {
+            if px[k].to_bits() != xi.to_bits() || py[k].to_bits() != yj.to_bits() {
                 return Err(fail(format!(
                     "node ({i}, {j}) is at ({}, {}), off the grid lines x = {} and y = {}; \
                      only rectilinear grids are supported",
