@@ -49,6 +49,8 @@ enum Command {
     Run(RunArgs),
     /// Print a rounded per-frame summary of a (short) run, or compare it with a stored one.
     Snapshot(SnapshotArgs),
+    /// Draw every frame of a run as a PNG: the grid field as a heat map, the cells on top.
+    Render(RenderArgs),
 }
 
 #[derive(clap::Args)]
@@ -119,6 +121,24 @@ struct RunArgs {
     /// Print the wall time per stage at the end.
     #[arg(long)]
     timings: bool,
+    /// Also write frame_NNNNNN.png pictures as the frames are written.
+    #[arg(long)]
+    render: bool,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The output folder of a run.
+    dir: PathBuf,
+    /// The grid field of the heat map [default: the first species].
+    #[arg(long)]
+    field: Option<String>,
+    /// The per-cell field that colours the cells [default: the cell type].
+    #[arg(long = "cells-by", value_name = "NAME")]
+    cells_by: Option<String>,
+    /// Where the PNGs go [default: DIR].
+    #[arg(short = 'o', long = "out", value_name = "OUTDIR")]
+    out: Option<PathBuf>,
 }
 
 fn parse_set(s: &str) -> Result<(String, f64), String> {
@@ -167,6 +187,7 @@ fn main() -> ExitCode {
         } => cmd_check(model, set, ir, !no_jit, timings),
         Command::Run(args) => cmd_run(args),
         Command::Snapshot(args) => cmd_snapshot(args),
+        Command::Render(args) => cmd_render(args),
     };
     ExitCode::from(code as u8)
 }
@@ -479,7 +500,8 @@ fn run_in_pool(args: RunArgs) -> i32 {
         );
         b
     });
-    let mut report = |e: &Engine, k: u64| {
+    let render = args.render;
+    let mut report = |e: &Engine, k: u64| -> std::io::Result<()> {
         let rate = (e.step - start_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         let line = format!(
             "t = {:.4}  cells {}  {:.0} steps/s",
@@ -494,6 +516,10 @@ fn run_in_pool(args: RunArgs) -> i32 {
             }
             None => eprintln!("frame {k}/{frames}  {line}"),
         }
+        if render {
+            render_written_frame(&dir, e, k).map_err(std::io::Error::other)?;
+        }
+        Ok(())
     };
     let result = runner::run(&mut engine, &mut folder, &request, first, &mut report);
     if let Some(b) = &bar {
@@ -677,4 +703,69 @@ fn snapshot_in_pool(args: SnapshotArgs) -> i32 {
     }
     emit(&text);
     exit::OK
+}
+
+fn cmd_render(args: RenderArgs) -> i32 {
+    use polymorph::io::render::{RenderError, RenderOptions, render_folder};
+    // The type names, from the run's manifest when it has one.
+    let type_names: Vec<String> = std::fs::read_to_string(args.dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|j| serde_json::from_value(j["cell_types"].clone()).ok())
+        .unwrap_or_default();
+    let opts = RenderOptions {
+        field: args.field,
+        cells_by: args.cells_by,
+        type_names,
+        ..RenderOptions::default()
+    };
+    let out = args.out.unwrap_or_else(|| args.dir.clone());
+    match render_folder(&args.dir, &opts, &out) {
+        Ok(files) => {
+            eprintln!("{} picture(s) in {}", files.len(), out.display());
+            exit::OK
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                RenderError::Unwritable { .. } | RenderError::Write { .. } => exit::IO,
+                _ => exit::INVALID,
+            }
+        }
+    }
+}
+
+/// `run --render`: the frame just written, read back and drawn over the model's domain.
+fn render_written_frame(
+    dir: &std::path::Path,
+    e: &polymorph::sim::engine::Engine,
+    k: u64,
+) -> Result<(), String> {
+    use polymorph::io::render::{RenderOptions, render_frame};
+    use polymorph::io::vtk_read::{read_vtp, read_vts};
+    let cells = if e.plan.mechanics {
+        Some(read_vtp(&dir.join(format!("cells_{k:06}.vtp"))).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let grid = if e.plan.grid {
+        Some(read_vts(&dir.join(format!("grid_{k:06}.vts"))).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let d = &e.ir.domain;
+    let opts = RenderOptions {
+        domain: Some([d.x0, d.x1, d.y0, d.y1]),
+        same_scales_for_all_frames: false,
+        type_names: e.ir.cell_types.clone(),
+        ..RenderOptions::default()
+    };
+    render_frame(
+        cells.as_ref(),
+        grid.as_ref(),
+        &opts,
+        e.time,
+        &dir.join(format!("frame_{k:06}.png")),
+    )
+    .map_err(|e| e.to_string())
 }

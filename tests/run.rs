@@ -455,3 +455,54 @@ fn a_blow_up_on_the_grid_stops_with_exit_3_naming_species_and_node() {
     assert!(vts.trim_end().ends_with("</VTKFile>"));
     assert!(!d.join("grid_000001.vts").exists());
 }
+
+#[test]
+fn run_render_and_the_render_command_draw_every_frame() {
+    let d = scratch("render");
+    let o = run(&[
+        model("coupled.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--end",
+        "0.01",
+        "--frames",
+        "2",
+        "--quiet",
+        "--render",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in 0..=2 {
+        let png = read(&d, &format!("frame_{k:06}.png"));
+        assert_eq!(&png[1..4], b"PNG", "frame {k} is a PNG");
+    }
+    // The command on the finished folder, into another folder, by another field.
+    let pics = d.join("pics");
+    let o = bin()
+        .args([
+            "render",
+            d.to_str().unwrap(),
+            "--field",
+            "b",
+            "-o",
+            pics.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_dir(&pics).unwrap().count(), 3);
+    // An unknown field: exit 1 and the fields there are.
+    let o = bin()
+        .args([
+            "render",
+            d.to_str().unwrap(),
+            "--field",
+            "nope",
+            "-o",
+            pics.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("nope") && e.contains("a, b, k"), "{e}");
+}

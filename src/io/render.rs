@@ -61,6 +61,8 @@ pub struct RenderOptions {
     /// [`render_folder`]: the same colour ranges and domain for all frames (comparable
     /// pictures, a steady movie) instead of each frame's own.
     pub same_scales_for_all_frames: bool,
+    /// The names of the cell types, by type index, for the legend (the index where missing).
+    pub type_names: Vec<String>,
 }
 
 impl Default for RenderOptions {
@@ -75,6 +77,7 @@ impl Default for RenderOptions {
             cells_range: None,
             domain: None,
             same_scales_for_all_frames: true,
+            type_names: Vec::new(),
         }
     }
 }
@@ -1070,7 +1073,16 @@ fn draw_rest(
     {
         let top = lay.top.min(bar_top);
         let rows = (opts.height as i32 - m.px(MARGIN) - top - m.px(42.0)) / m.px(36.0);
-        legend(&root, &m, x, top, types, rows.max(1) as usize).map_err(e)?;
+        legend(
+            &root,
+            &m,
+            x,
+            top,
+            types,
+            &opts.type_names,
+            rows.max(1) as usize,
+        )
+        .map_err(e)?;
     }
     root.present().map_err(e)?;
     Ok(())
@@ -1200,7 +1212,15 @@ fn colour_bar(
 }
 
 /// Swatches for the cell types present, at column `x` from row `top`, at most `rows` rows.
-fn legend(root: &Root, m: &Metrics, x: i32, top: i32, types: &[i64], rows: usize) -> DrawResult {
+fn legend(
+    root: &Root,
+    m: &Metrics,
+    x: i32,
+    top: i32,
+    types: &[i64],
+    names: &[String],
+    rows: usize,
+) -> DrawResult {
     let mut present: Vec<i64> = types.to_vec();
     present.sort_unstable();
     present.dedup();
@@ -1227,8 +1247,13 @@ fn legend(root: &Root, m: &Metrics, x: i32, top: i32, types: &[i64], rows: usize
             [(x, y), (x + sw, y + sw)],
             RGBColor(30, 30, 30).stroke_width(1),
         ))?;
+        let label = usize::try_from(t)
+            .ok()
+            .and_then(|i| names.get(i))
+            .cloned()
+            .unwrap_or_else(|| t.to_string());
         root.draw(&Text::new(
-            format!("{t}"),
+            label,
             (x + sw + m.px(10.0), y + sw / 2),
             font.clone().pos(Pos::new(HPos::Left, VPos::Center)),
         ))?;

@@ -38,8 +38,8 @@ pub enum RunError {
     Io(#[from] io::Error),
 }
 
-/// Called after every frame is written: (engine, frame index).
-pub type Progress<'a> = &'a mut dyn FnMut(&Engine, u64);
+/// Called after every frame is written: (engine, frame index); an error stops the run.
+pub type Progress<'a> = &'a mut dyn FnMut(&Engine, u64) -> io::Result<()>;
 
 /// Steps `engine` to the end, writing frames `first_frame..` into `folder`.
 pub fn run(
@@ -65,7 +65,7 @@ pub fn run(
     manifest(engine, "running")?;
     if first_frame == 0 {
         frame(engine, folder, 0)?;
-        progress(engine, 0);
+        progress(engine, 0)?;
     }
     while engine.step < steps {
         if let Err(e) = engine.advance() {
@@ -76,7 +76,7 @@ pub fn run(
             let k = engine.step / every;
             frame(engine, folder, k)?;
             manifest(engine, "running")?;
-            progress(engine, k);
+            progress(engine, k)?;
         }
     }
     let clock = Instant::now();
@@ -119,6 +119,7 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
         "time": { "dt": ir.time.dt, "end": ir.time.end, "steps": ir.time.steps,
                   "frames": ir.time.frames, "every": ir.time.every },
         "params": params,
+        "cell_types": ir.cell_types,
         "plan": engine.plan.effects,
         "counters": engine.counters,
         "step": engine.step,
