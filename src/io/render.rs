@@ -1275,7 +1275,8 @@ fn legend(
 static TEMP_COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Encodes the RGB pixels as PNG into a temporary file beside `path`, then renames it.
-fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), RenderError> {
+/// Writes an RGB picture as a PNG, through a temporary file and a rename.
+pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), RenderError> {
     let werr = |source: io::Error| RenderError::Write {
         path: path.to_path_buf(),
         source,

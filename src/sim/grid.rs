@@ -62,6 +62,8 @@ pub struct GridState {
     pub every: u64,
     pub chem_dt: f64,
     exterior: Exterior,
+    /// The largest coefficients the model can produce, per species (for the guard).
+    model_bounds: Vec<crate::chemistry::SpeciesBounds>,
 }
 
 fn geometry(ir: &ModelIr) -> (Grid, GridGeometry) {
@@ -215,6 +217,7 @@ impl GridState {
                 dt * every as f64
             },
             exterior,
+            model_bounds: crate::report::species_bounds(ir),
         })
     }
 
@@ -571,6 +574,7 @@ impl GridState {
             sides,
             substeps,
             chem_dt,
+            model_bounds,
             ..
         } = self;
         let species: Vec<SpeciesInputs> = ir
@@ -603,9 +607,23 @@ impl GridState {
             }),
         };
         let interval = *chem_dt * *substeps as f64;
-        let sub = chem
-            .substeps(*chem_dt, &names, &inputs, ir.numerics.substep)
-            .map_err(|e| StageError::Other(e.to_string()))?;
+        // The guard: D and |v| as they are now; the decay rate as the model can produce it
+        // (the explicit reaction step never sees a decay array).
+        let mut bounds = chem.bounds(&names, &inputs);
+        for (b, m) in bounds.iter_mut().zip(model_bounds.iter()) {
+            b.decay_max = b.decay_max.max(m.decay_max);
+        }
+        let sch = chem.schemes();
+        let sub = crate::chemistry::stability::check(
+            chem.grid(),
+            sch.diffusion,
+            sch.advection,
+            sch.reaction,
+            ir.numerics.substep,
+            *chem_dt,
+            &bounds,
+        )
+        .map_err(|e| StageError::Other(e.to_string()))?;
         let reactions = kernels
             .get(Role::Node)
             .map(|k| NodeReactions { k, nodes, params });
