@@ -7,7 +7,9 @@ use polymorph::sim::run::apply_time;
 use polymorph::sim::snapshot::snapshot;
 use std::path::Path;
 
-fn summary(name: &str, end: f64, frames: u64, threads: usize) -> String {
+use polymorph::sim::engine::Counters;
+
+fn summary(name: &str, end: f64, frames: u64, threads: usize) -> (String, Counters) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("models")
         .join(format!("{name}.pm"));
@@ -20,49 +22,100 @@ fn summary(name: &str, end: f64, frames: u64, threads: usize) -> String {
         .unwrap();
     pool.install(|| {
         let mut e = Engine::new(ir, 1, true).unwrap();
-        snapshot(&mut e).unwrap()
+        let text = snapshot(&mut e).unwrap();
+        (text, e.counters.clone())
     })
 }
 
-fn example(name: &str, end: f64, frames: u64) {
-    let one = summary(name, end, frames, 1);
-    let two = summary(name, end, frames, 2);
+/// Runs the example and returns its stage counters (how often each effect ran).
+fn example(name: &str, end: f64, frames: u64) -> Counters {
+    let (one, counters) = summary(name, end, frames, 1);
+    let (two, _) = summary(name, end, frames, 2);
     assert_eq!(one, two, "{name}: 1 and 2 threads differ");
     insta::assert_snapshot!(format!("example_{name}"), one);
+    counters
+}
+
+/// Scatter and gather at the start and after every step; no velocity field (no species of
+/// these examples is advected).
+fn coupled_without_advection(c: &Counters, steps: u64) {
+    assert_eq!(c.steps, steps);
+    assert_eq!(c.mechanics, steps);
+    assert_eq!(c.scatter, steps + 1);
+    assert_eq!(c.gather, steps + 1);
+    assert_eq!(c.velocity, 0, "no species is advected");
+    assert_eq!(c.cell_rules, steps + 1);
 }
 
 #[test]
 fn morphogen_growth() {
-    example("morphogen_growth", 0.1, 4);
+    let c = example("morphogen_growth", 0.1, 4);
+    coupled_without_advection(&c, 1000);
+    assert_eq!(c.chemistry, 1000);
+    assert_eq!(c.pair_calls, 0, "no contact rules");
+    assert!(c.divisions >= 1);
 }
 
 #[test]
 fn turing_sheet() {
-    example("turing_sheet", 0.1, 5);
+    let c = example("turing_sheet", 0.1, 5);
+    // Reactions read `inside`: scatter every step; no rule reads a concentration, but the
+    // output lists u and v per cell, so they are gathered.
+    assert_eq!(c.scatter, 1001);
+    assert_eq!(c.gather, 1001);
+    assert_eq!(c.chemistry, 100, "chemistry_dt = 1e-3: once per 10 steps");
+    assert_eq!(c.velocity, 0);
+    assert_eq!(c.cell_rules, 0, "no rules");
+    assert_eq!(c.divisions, 0, "max_area 100: no division");
 }
 
 #[test]
 fn chemotaxis() {
-    example("chemotaxis", 0.1, 4);
+    let c = example("chemotaxis", 0.1, 4);
+    coupled_without_advection(&c, 1000);
+    assert_eq!(c.chemistry, 1000);
+    assert_eq!(
+        c.pair_calls, 0,
+        "adhesion by type: a table, no call per contact"
+    );
+    assert_eq!(c.events_fired, 0, "the event is at t = 4");
 }
 
 #[test]
 fn french_flag() {
-    example("french_flag", 0.1, 4);
+    let c = example("french_flag", 0.1, 4);
+    coupled_without_advection(&c, 1000);
+    assert_eq!(c.divisions, 0);
 }
 
 #[test]
 fn cell_sorting() {
-    example("cell_sorting", 0.1, 4);
+    let c = example("cell_sorting", 0.1, 4);
+    // No species: no grid code at all.
+    assert_eq!(c.mechanics, 1000);
+    for (stage, n) in [
+        ("scatter", c.scatter),
+        ("chemistry", c.chemistry),
+        ("gather", c.gather),
+        ("velocity", c.velocity),
+    ] {
+        assert_eq!(n, 0, "{stage} ran without species");
+    }
+    assert_eq!(c.pair_calls, 0, "adhesion by type: a table");
 }
 
 #[test]
 fn nutrient_growth() {
-    example("nutrient_growth", 0.1, 4);
+    let c = example("nutrient_growth", 0.1, 4);
+    coupled_without_advection(&c, 1000);
+    assert_eq!(c.chemistry, 1000);
 }
 
 #[test]
 fn wound_healing() {
     // Past the wound at t = 0.5.
-    example("wound_healing", 0.6, 6);
+    let c = example("wound_healing", 0.6, 6);
+    coupled_without_advection(&c, 6000);
+    assert_eq!(c.events_fired, 1, "the wound at t = 0.5");
+    assert!(c.removals >= 5, "the wound removes cells");
 }
