@@ -132,7 +132,6 @@ impl GridState {
             y: (0..n).map(|p| grid.y(p / grid.nx)).collect(),
             ..Default::default()
         };
-        let scattered = coupling.is_some();
         if reads(kernels, Input::Inside) {
             nodes.inside = Some(vec![0.0; n]);
         }
@@ -163,7 +162,6 @@ impl GridState {
             nodes.vx = vec![0.0; n];
             nodes.vy = vec![0.0; n];
         }
-        let _ = scattered;
         let dt = ir.time.dt;
         let chem_dt = ir.numerics.chemistry_dt;
         let (substeps, every) = if chem_dt < dt {

@@ -181,15 +181,6 @@ impl Plan {
                 },
             );
         }
-        for s in &ir.species {
-            let bc: Vec<&str> = crate::ir::model::Side::ALL
-                .iter()
-                .zip(&s.boundaries)
-                .filter(|(_, b)| !matches!(b, Boundary::ZeroFlux))
-                .map(|(side, _)| side.name())
-                .collect();
-            let _ = bc;
-        }
 
         let cell_kernel = by_role(Role::Cell);
         let cell_rules = mechanics && cell_kernel.is_some();
