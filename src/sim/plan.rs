@@ -3,9 +3,7 @@
 //! `polymorph check` prints it.
 
 use crate::ir::expr::{CellAttr, Input};
-use crate::ir::model::{
-    Boundary, CellRuleKind, CellValue, ModelIr, PairRuleKind, Tissue as TissueDef,
-};
+use crate::ir::model::{CellRuleKind, CellValue, ModelIr, PairRuleKind, Tissue as TissueDef};
 use crate::jit::kernel::{Kernel, Role, kernel_specs};
 
 /// What one species needs gathered into the cells.
