@@ -346,13 +346,19 @@ struct Panel {
     field_bar: bool,
     cells_bar: bool,
     legend: bool,
+    /// The longest type label, in characters (the legend is widened to fit it).
+    label_chars: usize,
 }
 
 impl Panel {
     fn width(&self, m: &Metrics) -> i32 {
         let bar = m.px(175.0);
         bar * (self.field_bar as i32 + self.cells_bar as i32)
-            + if self.legend { m.px(150.0) } else { 0 }
+            + if self.legend {
+                m.px(150.0f64.max(60.0 + 13.0 * self.label_chars as f64))
+            } else {
+                0
+            }
     }
 }
 
@@ -622,12 +628,18 @@ fn plan<'a>(
     })
 }
 
-fn panel_of(plan: &Plan, cells: Option<&CellsFrame>) -> Panel {
+fn panel_of(plan: &Plan, cells: Option<&CellsFrame>, opts: &RenderOptions) -> Panel {
     let has_cells = cells.is_some_and(|c| c.cell_count() > 0);
     Panel {
         field_bar: plan.field.is_some(),
         cells_bar: has_cells && matches!(plan.colour_by, CellColour::Field(..)),
         legend: has_cells && matches!(plan.colour_by, CellColour::Type(Some(_))),
+        label_chars: opts
+            .type_names
+            .iter()
+            .map(|n| n.chars().count())
+            .max()
+            .unwrap_or(0),
     }
 }
 
@@ -667,7 +679,7 @@ pub fn frame_layout(
 ) -> Result<FrameLayout, RenderError> {
     check_options(opts)?;
     let p = plan(cells, grid, opts)?;
-    Ok(layout(cells, grid, opts, panel_of(&p, cells)))
+    Ok(layout(cells, grid, opts, panel_of(&p, cells, opts)))
 }
 
 // ---------------------------------------------------------------------------
@@ -898,7 +910,7 @@ pub fn render_frame(
     check_options(opts)?;
     register_font()?;
     let plan = plan(cells, grid, opts)?;
-    let panel = panel_of(&plan, cells);
+    let panel = panel_of(&plan, cells, opts);
     let lay = layout(cells, grid, opts, panel);
     let (w, h) = (opts.width, opts.height);
     let mut buf = vec![255u8; 3 * w as usize * h as usize];
