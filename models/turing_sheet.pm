@@ -1,5 +1,6 @@
-// A Turing pattern on a fixed tissue: Schnakenberg kinetics run inside the cells of a
-// hexagonal sheet, which neither grows nor moves. The activator u diffuses slowly, the
+// A Turing pattern in a growing tissue: Schnakenberg kinetics run inside the cells of a
+// hexagonal sheet whose cells slowly grow (without dividing), so the pattern is laid down on
+// an expanding domain. The activator u diffuses slowly, the
 // substrate v fast; the uniform state u = a + b, v = b / (a + b)^2 is unstable to spots.
 model turing_sheet
 
@@ -13,7 +14,7 @@ domain { x = -8 .. 8; y = -8 .. 8; dx = 0.2 }
 tissue { load "hex_sheet.off" }      // 6 x 6 hexagonal cells
 
 cells {
-  growth_rate ~ constant(0)           // a fixed tissue: no growth ...
+  growth_rate ~ constant(0.05)        // slow growth: the target area rises by 1 over T ...
   max_area    ~ constant(100)         // ... and no division
 }
 
