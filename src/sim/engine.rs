@@ -498,17 +498,7 @@ impl Engine {
         if n == 0 {
             return;
         }
-        let values: Vec<Vec<f64>> = k
-            .kernel
-            .inputs
-            .iter()
-            .map(|&i| self.cell_input(i))
-            .collect();
-        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-        let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
-        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-        // SAFETY: every slot covers n cells.
-        unsafe { k.run_par(&slots, &out_slots, n) };
+        let outs = self.run_per_cell(&k, n);
         for (name, o) in &k.kernel.outputs {
             let col = self.layout.rule(name).expect("a column per output");
             match *o {
@@ -649,14 +639,7 @@ impl Engine {
                 _ => unreachable!("non-global input in the event kernel"),
             })
             .collect();
-        let mut outs = vec![0.0; k.kernel.computed.len()];
-        let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
-        let out_slots: Vec<SlotMut> = outs
-            .iter_mut()
-            .map(|v| SlotMut { base: v, stride: 0 })
-            .collect();
-        // SAFETY: one element; every slot points at one value.
-        unsafe { k.run(&slots, &out_slots, 1) };
+        let outs = run_once(&k, &values);
         k.kernel
             .outputs
             .iter()
@@ -672,6 +655,22 @@ impl Engine {
             .collect()
     }
 
+    /// A cell-scope kernel over all `n` cells: its computed outputs, one array each.
+    fn run_per_cell(&self, k: &KernelRef, n: usize) -> Vec<Vec<f64>> {
+        let values: Vec<Vec<f64>> = k
+            .kernel
+            .inputs
+            .iter()
+            .map(|&i| self.cell_input(i))
+            .collect();
+        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+        let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
+        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+        // SAFETY: every slot covers n cells.
+        unsafe { k.run_par(&slots, &out_slots, n) };
+        outs
+    }
+
     /// Per cell: whether the named remove condition holds.
     fn eval_remove(&self, name: &str) -> Vec<bool> {
         let n = self.tissue.cell_count();
@@ -681,20 +680,10 @@ impl Engine {
         match k.kernel.output(name) {
             None => vec![false; n],
             Some(Output::Const(v)) => vec![v != 0.0; n],
-            Some(Output::Slot(s)) => {
-                let values: Vec<Vec<f64>> = k
-                    .kernel
-                    .inputs
-                    .iter()
-                    .map(|&i| self.cell_input(i))
-                    .collect();
-                let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-                let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
-                let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-                // SAFETY: every slot covers n cells.
-                unsafe { k.run_par(&slots, &out_slots, n) };
-                outs[s].iter().map(|&v| v != 0.0).collect()
-            }
+            Some(Output::Slot(s)) => self.run_per_cell(&k, n)[s]
+                .iter()
+                .map(|&v| v != 0.0)
+                .collect(),
         }
     }
 }
@@ -702,6 +691,11 @@ impl Engine {
 /// One output of the pair kernel for one pair, reading each input through `value`.
 fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
     let values: Vec<f64> = k.kernel.inputs.iter().map(|&i| value(i)).collect();
+    run_once(k, &values)[slot]
+}
+
+/// A kernel for one element, its inputs given in input order: its computed outputs.
+fn run_once(k: &KernelRef, values: &[f64]) -> Vec<f64> {
     let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
     let mut outs = vec![0.0; k.kernel.computed.len()];
     let out_slots: Vec<SlotMut> = outs
@@ -710,7 +704,7 @@ fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
         .collect();
     // SAFETY: one element; every slot points at one value.
     unsafe { k.run(&slots, &out_slots, 1) };
-    outs[slot]
+    outs
 }
 
 /// What the mechanics reads per cell in one step (owned copies).

@@ -66,7 +66,8 @@ pub struct GridState {
     model_bounds: Vec<crate::chemistry::SpeciesBounds>,
 }
 
-fn geometry(ir: &ModelIr) -> (Grid, GridGeometry) {
+/// The solver's grid and the coupling's geometry of the model's domain.
+pub fn geometry(ir: &ModelIr) -> (Grid, GridGeometry) {
     let d = &ir.domain;
     let g = Grid {
         nx: d.nx,

@@ -275,14 +275,7 @@ fn write_grid(path: &Path, engine: &Engine) -> io::Result<()> {
             .position(|s| format!("grad_{}", s.name) == *name)
         {
             // Central differences inside, one-sided on the edge (as the gather uses).
-            let geom = crate::coupling::GridGeometry {
-                nx: d.nx,
-                ny: d.ny,
-                x0: d.x0,
-                y0: d.y0,
-                dx: d.dx,
-                dy: d.dy,
-            };
+            let (_, geom) = super::grid::geometry(ir);
             let c = g.chem.concentration(s);
             let mut v = Vec::with_capacity(2 * n);
             for j in 0..d.ny {
