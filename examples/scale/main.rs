@@ -25,6 +25,12 @@ const SHEETS: [(usize, usize, usize, usize); 3] =
 
 const STAGES: [&str; 5] = ["mechanics", "scatter", "chemistry", "gather", "rules"];
 
+const MECHANICS: [&str; 5] = ["remesh", "forces", "contact", "integrate", "topology"];
+
+fn mechanics_parts(t: &polymorph::mechanics::step::Timers) -> [f64; 5] {
+    [t.remesh, t.forces, t.contact, t.integrate, t.topology].map(|d| d.as_secs_f64())
+}
+
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Measured {
     cells: usize,
@@ -39,6 +45,8 @@ struct Measured {
     wall_s: f64,
     /// Wall seconds per stage, in the order of `STAGES`.
     stage_s: Vec<f64>,
+    /// The mechanics stage's parts, in the order of `MECHANICS`.
+    mechanics_s: Vec<f64>,
     peak_rss_mb: f64,
 }
 
@@ -70,6 +78,7 @@ fn one(rows: usize, cols: usize, nodes: usize, steps: usize, threads: usize) -> 
         }
         let setup_s = started.elapsed().as_secs_f64();
         let before = e.timers.clone();
+        let mech_before = mechanics_parts(&e.mechanics.timers);
         let started = Instant::now();
         for _ in 0..steps {
             e.advance()?;
@@ -84,6 +93,11 @@ fn one(rows: usize, cols: usize, nodes: usize, steps: usize, threads: usize) -> 
                 (after[k].1 - before[k].1).as_secs_f64()
             })
             .collect();
+        let mechanics_s = mechanics_parts(&e.mechanics.timers)
+            .iter()
+            .zip(mech_before)
+            .map(|(a, b)| a - b)
+            .collect();
         let t = &e.tissue;
         let area: f64 = (0..t.cell_count()).map(|p| t.area(p)).sum();
         Ok(Measured {
@@ -97,6 +111,7 @@ fn one(rows: usize, cols: usize, nodes: usize, steps: usize, threads: usize) -> 
             setup_s,
             wall_s,
             stage_s,
+            mechanics_s,
             peak_rss_mb: peak_rss_mb(),
         })
     })
@@ -131,6 +146,22 @@ fn table(rows: &[Measured]) -> String {
             m.peak_rss_mb,
             m.peak_rss_mb * 1048576.0 / m.vertices as f64,
         );
+    }
+    s += "\nThe mechanics stage by part, ns per vertex-step:\n\n| cells | threads |";
+    for p in MECHANICS {
+        s += &format!(" {p} |");
+    }
+    s += "\n| --- | --- |";
+    for _ in MECHANICS {
+        s += " --- |";
+    }
+    s += "\n";
+    for m in rows {
+        s += &format!("| {} | {} |", m.cells, m.threads);
+        for v in &m.mechanics_s {
+            s += &format!(" {:.0} |", v * 1e9 / (m.steps * m.vertices) as f64);
+        }
+        s += "\n";
     }
     s += "\nParallel speed-up (1-thread time over 2-thread time) per stage:\n\n| cells | step |";
     for st in STAGES {
@@ -284,6 +315,9 @@ fn main() -> Res<()> {
     for s in STAGES {
         csv += &format!(",{s}_s");
     }
+    for s in MECHANICS {
+        csv += &format!(",mechanics_{s}_s");
+    }
     csv += ",peak_rss_mb\n";
     for m in &rows {
         csv += &format!(
@@ -299,6 +333,9 @@ fn main() -> Res<()> {
             m.wall_s
         );
         for s in &m.stage_s {
+            csv += &format!(",{s}");
+        }
+        for s in &m.mechanics_s {
             csv += &format!(",{s}");
         }
         csv += &format!(",{}\n", m.peak_rss_mb);
