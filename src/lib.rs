@@ -13,6 +13,7 @@ pub mod lang;
 pub mod mechanics;
 pub mod report;
 pub mod sim;
+pub mod sweep;
 
 /// Exit codes shared by every command.
 pub mod exit {

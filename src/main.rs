@@ -51,6 +51,105 @@ enum Command {
     Snapshot(SnapshotArgs),
     /// Draw every frame of a run as a PNG: the grid field as a heat map, the cells on top.
     Render(RenderArgs),
+    /// Run a model for every combination of param values, with replicate seeds, here or as a
+    /// SLURM job array.
+    Sweep(SweepArgs),
+    /// Run one run of a sweep (what `sweep` and SLURM's array tasks call): skip it if finished,
+    /// resume it from its checkpoint, or start it.
+    #[command(name = "sweep-task")]
+    SweepTask(SweepTaskArgs),
+    /// Join every run of a sweep with its final summary into one CSV.
+    Collect(CollectArgs),
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The model file (.pm); not with --resume.
+    #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+    model: Option<PathBuf>,
+    /// A param and its values (repeatable): NAME=a,b,c, NAME=START:STOP:COUNT or
+    /// NAME=log:START:STOP:COUNT.
+    #[arg(long = "vary", value_name = "NAME=SPEC")]
+    vary: Vec<String>,
+    /// Runs per combination of values, each with its own seed.
+    #[arg(long, default_value_t = 1)]
+    replicates: u32,
+    /// The sweep's seed; every run's seed derives from it and the run id.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The sweep folder [default: out/<model name>-sweep/].
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Runs at a time on this machine [default: cores / threads per run]; with --emit slurm,
+    /// the most array tasks at a time [default: no limit].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Worker threads of each run (SLURM: --cpus-per-task).
+    #[arg(long = "threads-per-run", value_name = "M")]
+    threads_per_run: Option<usize>,
+    /// Fix a param for every run: --set NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    set: Vec<(String, f64)>,
+    /// End time instead of the model's.
+    #[arg(long)]
+    end: Option<f64>,
+    /// Number of frames instead of the model's.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Use the reference interpreter instead of compiling the kernels.
+    #[arg(long)]
+    no_jit: bool,
+    /// Start over in a folder that holds an earlier sweep (deletes what the sweep wrote).
+    #[arg(long)]
+    force: bool,
+    /// Continue the sweep in DIR: finished runs are skipped, stopped ones resume.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["vary", "replicates", "seed", "out", "set", "end", "frames", "no_jit", "force"])]
+    resume: Option<PathBuf>,
+    /// Write a SLURM job-array script DIR/sweep.sbatch instead of running anything.
+    #[arg(long, value_enum, value_name = "WHAT")]
+    emit: Option<Emit>,
+    /// SLURM: the time limit of each run.
+    #[arg(long, default_value = "01:00:00", requires = "emit")]
+    time: String,
+    /// SLURM: the memory of each run.
+    #[arg(long, default_value = "2G", requires = "emit")]
+    mem: String,
+    /// SLURM: the partition.
+    #[arg(long, requires = "emit")]
+    partition: Option<String>,
+    /// SLURM: the account charged.
+    #[arg(long, requires = "emit")]
+    account: Option<String>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Emit {
+    /// A SLURM job-array script.
+    Slurm,
+}
+
+#[derive(clap::Args)]
+struct SweepTaskArgs {
+    /// The sweep folder.
+    dir: PathBuf,
+    /// The run id (the first column of sweep.csv).
+    id: usize,
+    /// Worker threads [default: the sweep's threads per run].
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(clap::Args)]
+struct CollectArgs {
+    /// The sweep folder.
+    dir: PathBuf,
+    /// One row per frame of every run instead of its final summary.
+    #[arg(long)]
+    frames: bool,
+    /// Where the table goes (`-`: standard output) [default: DIR/collect.csv, with --frames
+    /// DIR/collect_frames.csv].
+    #[arg(short = 'o', long = "out", value_name = "FILE")]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -188,6 +287,9 @@ fn main() -> ExitCode {
         Command::Run(args) => cmd_run(args),
         Command::Snapshot(args) => cmd_snapshot(args),
         Command::Render(args) => cmd_render(args),
+        Command::Sweep(args) => cmd_sweep(args),
+        Command::SweepTask(args) => cmd_sweep_task(args),
+        Command::Collect(args) => cmd_collect(args),
     };
     ExitCode::from(code as u8)
 }
@@ -389,10 +491,7 @@ fn cmd_run(args: RunArgs) -> i32 {
 }
 
 fn run_in_pool(args: RunArgs) -> i32 {
-    use polymorph::sim::checkpoint;
-    use polymorph::sim::engine::Engine;
-    use polymorph::sim::output::RunFolder;
-    use polymorph::sim::run::{self as runner, Request, RunError};
+    use polymorph::sim::run::Request;
     // The request: from the command line, or from the folder being resumed.
     let (request, dir) = match &args.resume {
         Some(dir) => {
@@ -447,19 +546,49 @@ fn run_in_pool(args: RunArgs) -> i32 {
             (request, PathBuf::new())
         }
     };
-    let mut engine = match prepare(&request) {
+    let how = Execution {
+        out: if args.resume.is_some() {
+            Some(dir)
+        } else {
+            args.out.clone()
+        },
+        resume: args.resume.is_some(),
+        force: args.force,
+        quiet: args.quiet,
+        timings: args.timings,
+        render: args.render,
+    };
+    execute(&request, &how)
+}
+
+/// How a run is executed: where, and what it prints.
+struct Execution {
+    /// The output folder [default: out/<model name>/].
+    out: Option<PathBuf>,
+    /// Continue from the folder's checkpoint.
+    resume: bool,
+    force: bool,
+    quiet: bool,
+    timings: bool,
+    render: bool,
+}
+
+/// Runs `request` (inside the worker pool) and returns the exit code.
+fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
+    use polymorph::sim::checkpoint;
+    use polymorph::sim::engine::Engine;
+    use polymorph::sim::output::RunFolder;
+    use polymorph::sim::run::{self as runner, RunError};
+    let mut engine = match prepare(request) {
         Ok(e) => e,
         Err(code) => return code,
     };
     let name = engine.ir.name.clone();
-    let dir = if args.resume.is_some() {
-        dir
-    } else {
-        args.out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(&name))
-    };
-    let (mut folder, first) = if args.resume.is_some() {
+    let dir = how
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&name));
+    let (mut folder, first) = if how.resume {
         let r = match checkpoint::read(&dir.join("checkpoint.bin"), &mut engine) {
             Ok(r) => r,
             Err(e) => {
@@ -479,7 +608,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
             }
         }
     } else {
-        match RunFolder::create(&dir, args.force) {
+        match RunFolder::create(&dir, how.force) {
             Ok(f) => (f, 0),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -490,7 +619,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
     let frames = engine.ir.time.frames;
     let started = std::time::Instant::now();
     let start_step = engine.step;
-    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+    let bar = (!how.quiet && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(frames);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -500,7 +629,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
         );
         b
     });
-    let render = args.render;
+    let render = how.render;
     let mut report = |e: &Engine, k: u64| -> std::io::Result<()> {
         let rate = (e.step - start_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         let line = format!(
@@ -521,7 +650,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
         }
         Ok(())
     };
-    let result = runner::run(&mut engine, &mut folder, &request, first, &mut report);
+    let result = runner::run(&mut engine, &mut folder, request, first, &mut report);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -534,7 +663,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
                 started.elapsed().as_secs_f64(),
                 dir.display()
             );
-            if args.timings {
+            if how.timings {
                 for (stage, d) in engine.timers.entries() {
                     eprintln!("  {stage:<10} {:>9.3} s", d.as_secs_f64());
                 }
@@ -768,4 +897,233 @@ fn render_written_frame(
         &dir.join(format!("frame_{k:06}.png")),
     )
     .map_err(|e| e.to_string())
+}
+
+/// Prints a sweep error the way every command prints one and returns its exit code.
+fn sweep_error(e: polymorph::sweep::Error) -> i32 {
+    eprintln!("error: {e}");
+    e.code
+}
+
+fn cmd_sweep(args: SweepArgs) -> i32 {
+    match sweep(args) {
+        Ok(code) => code,
+        Err(e) => sweep_error(e),
+    }
+}
+
+/// `polymorph sweep`: plans (or, with --resume, reads) the sweep, then runs it here or writes
+/// its SLURM script.
+fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
+    use polymorph::sweep::{Error, local, plan, slurm, spec, task};
+    let usage = |m: String| Error::new(exit::USAGE, m);
+    if args.threads_per_run == Some(0) {
+        return Err(usage("--threads-per-run must be at least 1".into()));
+    }
+    if args.jobs == Some(0) {
+        return Err(usage("--jobs must be at least 1".into()));
+    }
+    if args.emit.is_some() {
+        slurm::check_time(&args.time)?;
+        slurm::check_mem(&args.mem)?;
+    }
+    let exe = std::env::current_exe().map_err(|e| {
+        Error::new(
+            exit::IO,
+            format!("cannot find the polymorph binary to start runs with: {e}"),
+        )
+    })?;
+    let (dir, manifest) = match &args.resume {
+        Some(dir) => (dir.clone(), plan::Manifest::read(dir)?),
+        None => {
+            let model = args.model.clone().expect("clap requires MODEL");
+            let vary = args
+                .vary
+                .iter()
+                .map(|v| spec::parse(v))
+                .collect::<Result<Vec<_>, _>>()?;
+            // Its diagnostics are printed already.
+            let (text, ir) = match load_model(&model, None, &args.set) {
+                Ok(x) => x,
+                Err(code) => return Ok(code),
+            };
+            let settings = plan::Settings {
+                vary,
+                set: args.set.clone(),
+                replicates: args.replicates,
+                seed: args.seed,
+                end: args.end,
+                frames: args.frames,
+                jit: !args.no_jit,
+                threads_per_run: args.threads_per_run.unwrap_or(1),
+            };
+            let path = std::path::absolute(&model).unwrap_or(model.clone());
+            let command = std::env::args_os()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect();
+            let m = plan::Manifest::plan(&path, &text, &ir, &settings, command)?;
+            plan::check_points(&m)?;
+            let dir = args
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", ir.name)));
+            plan::prepare_folder(&dir, args.force)?;
+            m.write(&dir)?;
+            (dir, m)
+        }
+    };
+    let dir = std::path::absolute(&dir).unwrap_or(dir);
+    let shown = dir.display();
+    let states: Vec<task::State> = (0..manifest.runs.len())
+        .map(|id| task::state(&dir, id))
+        .collect();
+    let running_elsewhere: Vec<usize> = (0..states.len())
+        .filter(|&id| states[id] == task::State::Running)
+        .collect();
+    let todo: Vec<usize> = (0..states.len())
+        .filter(|&id| !matches!(states[id], task::State::Finished | task::State::Running))
+        .collect();
+    let total = manifest.runs.len();
+    if args.resume.is_some() {
+        eprintln!(
+            "resuming the sweep in {shown}: {} of {total} runs finished, {} to run",
+            total - todo.len() - running_elsewhere.len(),
+            todo.len()
+        );
+        if !running_elsewhere.is_empty() {
+            let names: Vec<String> = running_elsewhere
+                .iter()
+                .map(|&id| plan::run_name(id))
+                .collect();
+            eprintln!(
+                "  {} running in another process, left to it: {}",
+                names.len(),
+                names.join(", ")
+            );
+        }
+    }
+    let threads = args.threads_per_run.unwrap_or(manifest.threads_per_run);
+    if args.emit.is_some() {
+        let opts = slurm::Options {
+            time: args.time.clone(),
+            mem: args.mem.clone(),
+            partition: args.partition.clone(),
+            account: args.account.clone(),
+            max_running: args.jobs,
+            threads,
+        };
+        if todo.is_empty() {
+            eprintln!("every run is finished or running: no script written");
+            return Ok(exit::OK);
+        }
+        let text = slurm::script(&dir, &exe, &manifest, &todo, &opts)?;
+        let logs = dir.join(plan::LOGS);
+        std::fs::create_dir_all(&logs)
+            .map_err(|e| Error::new(exit::IO, format!("cannot make {}: {e}", logs.display())))?;
+        let path = dir.join(slurm::SCRIPT);
+        polymorph::sim::output::write_atomically(&path, text.as_bytes())
+            .map_err(|e| Error::new(exit::IO, format!("cannot write {}: {e}", path.display())))?;
+        if let Some(w) = slurm::array_size_warning(&todo) {
+            eprintln!("{w}");
+        }
+        eprintln!(
+            "{}: {} array task{} of {total} runs; submit with `sbatch {}`, then `polymorph collect {shown}`",
+            path.display(),
+            todo.len(),
+            if todo.len() == 1 { "" } else { "s" },
+            path.display()
+        );
+        return Ok(exit::OK);
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = args.jobs.unwrap_or((cores / threads).max(1));
+    if args.resume.is_none() {
+        eprintln!(
+            "sweep of {} in {shown}: {total} runs, {jobs} at a time, {threads} thread{} each",
+            manifest.model.name,
+            if threads == 1 { "" } else { "s" }
+        );
+    }
+    let opts = local::Options {
+        jobs,
+        threads: args.threads_per_run,
+        exe,
+    };
+    let outcome = local::run(&dir, &manifest, &todo, &opts);
+    let finished = (0..total)
+        .filter(|&id| task::state(&dir, id) == task::State::Finished)
+        .count();
+    eprintln!(
+        "{total} runs: {finished} finished, {} failed this time; `polymorph collect {shown}` makes the table",
+        outcome.failed.len()
+    );
+    match outcome.failed.first() {
+        None => Ok(exit::OK),
+        Some(&(_, code)) => {
+            let list: Vec<String> = outcome
+                .failed
+                .iter()
+                .map(|&(id, c)| format!("{} (exit {c})", plan::run_name(id)))
+                .collect();
+            eprintln!(
+                "error: {} run{} failed: {}\n  help: the logs are in {}; `polymorph sweep --resume {shown}` runs every unfinished run again",
+                list.len(),
+                if list.len() == 1 { "" } else { "s" },
+                list.join(", "),
+                dir.join(plan::LOGS).display()
+            );
+            Ok(code.clamp(1, 255))
+        }
+    }
+}
+
+fn cmd_sweep_task(args: SweepTaskArgs) -> i32 {
+    use polymorph::sweep::task::{self, Action};
+    if args.threads == Some(0) {
+        eprintln!("error: --threads must be at least 1");
+        return exit::USAGE;
+    }
+    let result = task::run_task(&args.dir, args.id, args.threads, |job| {
+        let how = Execution {
+            out: Some(job.dir.clone()),
+            resume: job.action == Action::Resume,
+            // A fresh start deletes what an earlier start left without a checkpoint.
+            force: true,
+            quiet: true,
+            timings: false,
+            render: false,
+        };
+        match pool(Some(job.threads)) {
+            Ok(p) => p.install(|| execute(&job.request, &how)),
+            Err(c) => c,
+        }
+    });
+    match result {
+        Ok(code) => code,
+        Err(e) => sweep_error(e),
+    }
+}
+
+fn cmd_collect(args: CollectArgs) -> i32 {
+    use polymorph::sweep::collect;
+    let table = match collect::collect(&args.dir, args.frames) {
+        Ok(t) => t,
+        Err(e) => return sweep_error(e),
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        args.dir.join(if args.frames {
+            collect::FRAMES_TABLE
+        } else {
+            collect::TABLE
+        })
+    });
+    if let Err(e) = collect::write(&out, &table.csv) {
+        return sweep_error(e);
+    }
+    eprintln!("{}", collect::progress(&args.dir, &table.states));
+    if out != std::path::Path::new("-") {
+        let rows = table.csv.lines().count().saturating_sub(1);
+        eprintln!("{rows} rows in {}", out.display());
+    }
+    exit::OK
 }

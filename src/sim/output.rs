@@ -17,7 +17,7 @@ pub struct RunFolder {
 }
 
 /// Names a run writes (and `--force` may delete).
-fn is_ours(name: &str) -> bool {
+pub fn is_ours(name: &str) -> bool {
     let frame = |prefix: &str, ext: &str| {
         name.strip_prefix(prefix)
             .and_then(|r| r.strip_suffix(ext))
