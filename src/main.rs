@@ -84,7 +84,7 @@ struct SweepArgs {
     /// the most array tasks at a time [default: no limit].
     #[arg(long)]
     jobs: Option<usize>,
-    /// Worker threads of each run (SLURM: --cpus-per-task).
+    /// Worker threads of each run (SLURM: --cpus-per-task) [default: 1].
     #[arg(long = "threads-per-run", value_name = "M")]
     threads_per_run: Option<usize>,
     /// Fix a param for every run: --set NAME=VALUE (repeatable).
