@@ -33,8 +33,8 @@ const PAD: usize = 8;
 const PASS: usize = 8192;
 
 /// The box-order lanes of a [`CellList`]: for the vertex `v` at each place, its position and
-/// the edges r_va - r_v and r_vb - r_v to its previous and next vertex with their squared
-/// lengths.
+/// the edges r_va - r_v and r_vb - r_v to its previous and next vertex with the reciprocals of
+/// their squared lengths (so that the narrow phase multiplies instead of dividing).
 pub mod lane {
     pub const X: usize = 0;
     pub const Y: usize = 1;
@@ -71,6 +71,8 @@ pub struct CellList {
     sorted: Vec<u32>,
     /// Box of each vertex.
     pub box_of: Vec<u32>,
+    /// Place in box order of each vertex (the inverse of `sorted`).
+    place_of: Vec<u32>,
     /// Per-vertex values in box order (see [`lane`]), each followed by `PAD` spare entries
     /// (private: the contact loop relies on their length).
     lanes: [Vec<f64>; lane::COUNT],
@@ -198,6 +200,10 @@ impl CellList {
                     }
                 }
             });
+        self.place_of.resize(n, 0);
+        for (p, &v) in self.sorted[..n].iter().enumerate() {
+            self.place_of[v as usize] = p as u32;
+        }
         // Gather the lanes in box order.
         self.ids.resize(n, [0; 4]);
         let mut lanes = self.lanes.each_mut().map(|l| {
@@ -226,10 +232,10 @@ impl CellList {
                         ry,
                         eax,
                         eay,
-                        eax * eax + eay * eay,
+                        1.0 / (eax * eax + eay * eay),
                         ebx,
                         eby,
-                        ebx * ebx + eby * eby,
+                        1.0 / (ebx * ebx + eby * eby),
                     ];
                     for (lane, value) in l.iter_mut().zip(values) {
                         lane[k] = value;
@@ -291,13 +297,13 @@ impl Topology {
 fn point_edge(r0: (f64, f64), r1: (f64, f64), r2: (f64, f64)) -> (f64, f64, f64, f64, f64) {
     let (ex, ey) = (r2.0 - r1.0, r2.1 - r1.1);
     let (wx, wy) = (r0.0 - r1.0, r0.1 - r1.1);
-    edge_closest(wx, wy, ex, ey, ex * ex + ey * ey)
+    edge_closest(wx, wy, ex, ey, 1.0 / (ex * ex + ey * ey))
 }
 
-/// [`point_edge`] from w = r0 - r1, e = r2 - r1 and ee = |e|^2.
+/// [`point_edge`] from w = r0 - r1, e = r2 - r1 and inv_ee = 1 / |e|^2.
 #[inline(always)]
-fn edge_closest(wx: f64, wy: f64, ex: f64, ey: f64, ee: f64) -> (f64, f64, f64, f64, f64) {
-    let xi = (wx * ex + wy * ey) / ee;
+fn edge_closest(wx: f64, wy: f64, ex: f64, ey: f64, inv_ee: f64) -> (f64, f64, f64, f64, f64) {
+    let xi = (wx * ex + wy * ey) * inv_ee;
     let xt = xi.clamp(0.0, 1.0);
     let (dx, dy) = (wx - xt * ex, wy - xt * ey);
     (xi, xt, dx, dy, dx * dx + dy * dy)
@@ -348,6 +354,9 @@ struct BlockScratch {
 #[derive(Debug, Default, Clone)]
 pub struct ContactScratch {
     blocks: Vec<BlockScratch>,
+    /// Each vertex's own contact acceleration, in box order.
+    own_x: Vec<f64>,
+    own_y: Vec<f64>,
 }
 
 /// What the contact loop reads, shared by all blocks.
@@ -468,14 +477,20 @@ pub fn contact_forces_with(
     };
     let blocks = n.div_ceil(BLOCK);
     scratch.blocks.resize_with(blocks, Default::default);
+    // The blocks run over the vertices in box order: neighbouring vertices share candidates.
+    scratch.own_x.clear();
+    scratch.own_x.resize(n, 0.0);
+    scratch.own_y.clear();
+    scratch.own_y.resize(n, 0.0);
     let path = path.unwrap_or_else(Path::best);
     assert!(
         path.available(),
         "{path:?} is not available on this processor"
     );
-    let total = ax
+    let total = scratch
+        .own_x
         .par_chunks_mut(BLOCK)
-        .zip(ay.par_chunks_mut(BLOCK))
+        .zip(scratch.own_y.par_chunks_mut(BLOCK))
         .zip(scratch.blocks.par_iter_mut())
         .enumerate()
         .map(|(blk, ((bax, bay), sc))| {
@@ -491,13 +506,20 @@ pub fn contact_forces_with(
             }
         })
         .sum();
-    // Every vertex gets its reactions in block order, then in the order they arose.
+    // Every vertex gets its own contact acceleration, then its reactions in block order, then
+    // in the order they arose.
     let blocks = &scratch.blocks[..blocks];
+    let (own_x, own_y, place_of) = (&scratch.own_x[..], &scratch.own_y[..], &list.place_of[..]);
     ax.par_chunks_mut(1 << CHUNK_SHIFT)
         .zip(ay.par_chunks_mut(1 << CHUNK_SHIFT))
         .enumerate()
         .for_each(|(c, (cax, cay))| {
             let base = c << CHUNK_SHIFT;
+            for (i, (a_x, a_y)) in cax.iter_mut().zip(cay.iter_mut()).enumerate() {
+                let p = place_of[base + i] as usize;
+                *a_x += own_x[p];
+                *a_y += own_y[p];
+            }
             for sc in blocks {
                 for &(v, fx, fy) in &sc.buckets[c] {
                     let i = v as usize - base;
@@ -509,9 +531,9 @@ pub fn contact_forces_with(
     total
 }
 
-/// The contact loop over the vertices `first..first + bax.len()`: adds r0's own contact
-/// accelerations to `bax`, `bay` and records the reactions in `sc`. Returns the number of
-/// interactions.
+/// The contact loop over the places `first..first + bax.len()` in box order: writes each
+/// place's vertex r0's own contact acceleration to `bax`, `bay` and records the reactions in
+/// `sc`. Returns the number of interactions.
 ///
 /// `find(scene, r0, excl, cols, near, hits)` finds r0's contacts among the places `cols`
 /// (three ranges, in order) other than the vertices `excl` (r0 and its neighbours), writes them
@@ -531,8 +553,7 @@ where
 {
     let s = sc_;
     let t = s.t;
-    let (x, y, vx, vy) = (&t.x[..], &t.y[..], &t.vx[..], &t.vy[..]);
-    let (owner, prev, next) = (&s.topo.owner[..], &s.topo.prev[..], &s.topo.next[..]);
+    let (vx, vy) = (&t.vx[..], &t.vy[..]);
     let BlockScratch {
         buckets,
         near,
@@ -543,16 +564,23 @@ where
         b.clear();
     }
     let mut count = 0;
+    let (lx, ly) = (s.lanes[lane::X], s.lanes[lane::Y]);
+    let mut last_box = usize::MAX;
+    let mut cols = [(0, 0); 3];
     for (k, (a_x, a_y)) in bax.iter_mut().zip(bay.iter_mut()).enumerate() {
-        let v0 = first + k;
-        let p0 = owner[v0] as usize;
-        let (x0, y0) = (x[v0], y[v0]);
+        let place = first + k;
+        let [v0, va, vb, p0] = s.ids[place];
+        let (v0, p0) = (v0 as usize, p0 as usize);
+        let (x0, y0) = (lx[place], ly[place]);
+        let excl = [v0 as u32, va, vb];
         let b = s.box_of[v0] as usize;
-        let excl = [v0 as u32, prev[v0], next[v0]];
-        let column = |c: usize| (s.start[c - 1] as usize, s.start[c + 2] as usize);
-        let cols = [column(b - s.ny), column(b), column(b + s.ny)];
-        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
-        hits.reserve(places + PAD);
+        if b != last_box {
+            let column = |c: usize| (s.start[c - 1] as usize, s.start[c + 2] as usize);
+            cols = [column(b - s.ny), column(b), column(b + s.ny)];
+            let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+            hits.reserve(places + PAD);
+            last_box = b;
+        }
         let nh = find(s, (x0, y0), excl, cols, near, hits);
         // The contact law.
         let (mut gx, mut gy) = (0.0, 0.0);
@@ -755,11 +783,11 @@ mod simd {
                     p += 4;
                     continue;
                 }
-                // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
+                // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
                 let edge = |ekx: usize, eky: usize, ekk: usize| {
                     let (ex, ey) = (load(ekx), load(eky));
                     let dot = _mm256_add_pd(_mm256_mul_pd(wx, ex), _mm256_mul_pd(wy, ey));
-                    let xi = _mm256_div_pd(dot, load(ekk));
+                    let xi = _mm256_mul_pd(dot, load(ekk));
                     // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
                     // exactly f64::clamp.
                     let xt = _mm256_min_pd(one, _mm256_max_pd(zero, xi));
@@ -894,11 +922,11 @@ mod simd512 {
                     p += 8;
                     continue;
                 }
-                // Both edges: xi = (w . e) / |e|^2, xt = clamp(xi, 0, 1), dr = w - xt e.
+                // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
                 let edge = |ekx: usize, eky: usize, ekk: usize| {
                     let (ex, ey) = (load(ekx), load(eky));
                     let dot = _mm512_add_pd(_mm512_mul_pd(wx, ex), _mm512_mul_pd(wy, ey));
-                    let xi = _mm512_div_pd(dot, load(ekk));
+                    let xi = _mm512_mul_pd(dot, load(ekk));
                     // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
                     // exactly f64::clamp.
                     let xt = _mm512_min_pd(one, _mm512_max_pd(zero, xi));

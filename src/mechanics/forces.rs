@@ -88,7 +88,7 @@ pub fn cell_forces(
     // e / l serve as those of e2 at its first vertex and as those of e1 at the next one (the
     // same operations on the same values: computed once).
     let (mut e1x, mut e1y) = (x[0] - x[n - 1], y[0] - y[n - 1]);
-    let mut l1 = e1x.hypot(e1y);
+    let mut l1 = (e1x * e1x + e1y * e1y).sqrt();
     let mut c1 = 0.0;
     if terms.contractility {
         c1 = s / rest[n - 1] - 1.0 / l1;
@@ -102,7 +102,7 @@ pub fn cell_forces(
         let im = if i == 0 { n - 1 } else { i - 1 };
         let ip = if i + 1 == n { 0 } else { i + 1 };
         let (e2x, e2y) = (x[ip] - x[i], y[ip] - y[i]);
-        let l2 = e2x.hypot(e2y);
+        let l2 = (e2x * e2x + e2y * e2y).sqrt();
         longest = f64::max(longest, l2);
         // Unnormalised inward normal n = rot(e1 + e2), rot(x, y) = (-y, x).
         let (nx, ny) = (-(e1y + e2y), e1x + e2x);
@@ -135,8 +135,8 @@ pub fn cell_forces(
             let ipp = if ip + 1 == n { 0 } else { ip + 1 };
             let (e0x, e0y) = (x[im] - x[imm], y[im] - y[imm]);
             let (e3x, e3y) = (x[ipp] - x[ip], y[ipp] - y[ip]);
-            let l0 = e0x.hypot(e0y);
-            let l3 = e3x.hypot(e3y);
+            let l0 = (e0x * e0x + e0y * e0y).sqrt();
+            let l3 = (e3x * e3x + e3y * e3y).sqrt();
             let b0 = l0 * l1 + e0x * e1x + e0y * e1y;
             let b1 = l1 * l2 + e1x * e2x + e1y * e2y;
             let b2 = l2 * l3 + e2x * e3x + e2y * e3y;
