@@ -209,7 +209,7 @@ pub(crate) fn exponential_step(k: f64, dt: f64) -> f64 {
     }
 }
 
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Scratch {
     rates: Vec<Vec<f64>>,
     src: Vec<f64>,

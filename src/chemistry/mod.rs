@@ -134,9 +134,49 @@ impl NodeValues<'_> {
     pub fn max(&self) -> f64 {
         match self {
             NodeValues::Uniform(v) => *v,
-            NodeValues::PerNode(a) => a.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            NodeValues::PerNode(a) => max_of(a),
         }
     }
+}
+
+/// The largest value of `a` (NaN ignored; -inf if empty). Eight running maxima instead of one
+/// chain, so that the loop vectorises; max is exact, so the grouping does not change the result.
+pub fn max_of(a: &[f64]) -> f64 {
+    let mut m = [f64::NEG_INFINITY; 8];
+    let chunks = a.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            m[k] = m[k].max(c[k]);
+        }
+    }
+    m.into_iter()
+        .chain(rest.iter().copied())
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The first value of `a` that is not finite. Blocks of 256 are tested at once (v * 0 is NaN
+/// exactly when v is infinite or NaN, so the sums stay 0 for a finite block), and only a block
+/// that fails is searched.
+fn first_non_finite(a: &[f64]) -> Option<usize> {
+    for (b, block) in a.chunks(256).enumerate() {
+        let mut acc = [0.0f64; 8];
+        let chunks = block.chunks_exact(8);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for k in 0..8 {
+                acc[k] += c[k] * 0.0;
+            }
+        }
+        let sum: f64 = acc.iter().chain(rest).map(|v| v * 0.0).sum();
+        if sum != 0.0 {
+            return block
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|k| b * 256 + k);
+        }
+    }
+    None
 }
 
 /// The condition on one side for one species; values run along the side (south to north on
@@ -263,8 +303,9 @@ pub enum ChemistryError {
     },
 }
 
-/// Nodes per parallel block: a block's reaction rates stay in cache while its rows update.
-const BLOCK_NODES: usize = 4096;
+/// Nodes per parallel block: a block's reaction rates stay in cache while its rows update, and
+/// a small grid still has several blocks per thread. The results do not depend on it.
+const BLOCK_NODES: usize = 2048;
 
 /// The grid solver's state: one contiguous field per species and the time.
 #[derive(Debug, Clone)]
@@ -276,6 +317,8 @@ pub struct Chemistry {
     /// ADI's half-step sources (dt/2) S, one field per species.
     sources: Vec<Vec<f64>>,
     time: f64,
+    /// One scratch per block of the explicit pass, kept between steps (no allocation per step).
+    scratch: Vec<explicit::Scratch>,
 }
 
 impl Chemistry {
@@ -287,6 +330,7 @@ impl Chemistry {
             conc: vec![vec![0.0; grid.nodes()]; species],
             next: vec![vec![0.0; grid.nodes()]; species],
             sources: vec![vec![0.0; grid.nodes()]; species],
+            scratch: Vec::new(),
             time: 0.0,
         }
     }
@@ -486,7 +530,7 @@ impl Chemistry {
     /// The first non-finite value, as an error naming species, node, place and time.
     pub fn check_finite(&self) -> Result<(), ChemistryError> {
         for (s, c) in self.conc.iter().enumerate() {
-            if let Some(p) = c.iter().position(|v| !v.is_finite()) {
+            if let Some(p) = first_non_finite(c) {
                 let (i, j) = (p % self.grid.nx, p / self.grid.nx);
                 return Err(ChemistryError::NonFinite {
                     species: s,
@@ -530,6 +574,8 @@ impl Chemistry {
                 blocks[b].push(chunk);
             }
         }
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.resize_with(nblocks, Default::default);
         let conc = &self.conc;
         let t = self.time;
         let ctx = explicit::Pass {
@@ -540,9 +586,11 @@ impl Chemistry {
             add_c,
             velocity: inputs.velocity,
         };
-        blocks.into_par_iter().enumerate().for_each_init(
-            explicit::Scratch::default,
-            |scratch, (b, mut outs)| {
+        blocks
+            .into_par_iter()
+            .zip(scratch.par_iter_mut())
+            .enumerate()
+            .for_each(|(b, (mut outs, scratch))| {
                 let j0 = b * rows_per_block;
                 let j1 = (j0 + rows_per_block).min(g.ny);
                 ctx.block(
@@ -554,8 +602,8 @@ impl Chemistry {
                     &mut outs,
                     scratch,
                 );
-            },
-        );
+            });
+        self.scratch = scratch;
     }
 
     fn validate(&self, inputs: &StepInputs) -> Result<(), ChemistryError> {
@@ -621,5 +669,33 @@ impl Chemistry {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod scan_tests {
+    use super::{first_non_finite, max_of};
+
+    #[test]
+    fn max_and_first_non_finite_agree_with_the_plain_scans() {
+        for n in [0usize, 1, 7, 8, 9, 255, 256, 257, 1000] {
+            let a: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+            let plain = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(max_of(&a).to_bits(), plain.to_bits(), "n = {n}");
+            assert_eq!(first_non_finite(&a), None);
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for at in [0, n / 2, n.saturating_sub(1)] {
+                    if n == 0 {
+                        continue;
+                    }
+                    let mut b = a.clone();
+                    b[at] = bad;
+                    if at + 1 < n {
+                        b[n - 1] = f64::NAN;
+                    }
+                    assert_eq!(first_non_finite(&b), Some(at), "n = {n}, at {at}");
+                }
+            }
+        }
     }
 }
