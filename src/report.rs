@@ -472,6 +472,25 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
                 if s.decay_ok { "ok" } else { "UNSTABLE" }
             );
             stable &= s.diffusion_ok && s.decay_ok;
+            // Both act in one forward-Euler update: their numbers over their limits add up
+            // (chemistry::stability). Shown only when that alone breaks the step.
+            if n.diffusion == DiffusionScheme::Explicit
+                && n.reaction == ReactionScheme::Explicit
+                && s.diffusion_ok
+                && s.decay_ok
+            {
+                let combined = s.diffusion_max / DIFFUSION_LIMIT + s.decay_number / DECAY_LIMIT;
+                if combined > 1.0 {
+                    let _ = writeln!(
+                        o,
+                        "  {:<10} diffusion number / {DIFFUSION_LIMIT} + decay number / \
+                         {DECAY_LIMIT} = {}; limit 1: UNSTABLE",
+                        "",
+                        sig3(combined)
+                    );
+                    stable = false;
+                }
+            }
         }
         if ir.species.iter().any(|s| s.advection) {
             let _ = writeln!(

@@ -492,6 +492,138 @@ fn stability_guard_names_decay_and_advection_limits() {
     assert!(err.to_string().contains("is 3 at dt = 0.1"), "{err}");
 }
 
+/// Advects a step with explicit diffusion at Courant number 0.4 and r = D dt / dx^2 = 0.32:
+/// each number alone is within its limit, together they are not (C + 2 r = 1.04 for upwind,
+/// 2 C + 2 r = 1.44 for the limited schemes). Returns the guard's answer and the range of
+/// c after `steps` unguarded steps.
+fn advection_with_diffusion(
+    scheme: AdvectionScheme,
+    steps: usize,
+) -> (
+    Result<usize, stability::StabilityError>,
+    Result<usize, stability::StabilityError>,
+    (f64, f64),
+) {
+    let (dx, d, v, dt) = (0.025, 0.02, 1.0, 0.01);
+    let g = Grid::new(401, 3, 0.0, 0.0, dx, 1.0).unwrap();
+    let mut chem = Chemistry::new(
+        g,
+        Schemes {
+            advection: scheme,
+            ..Schemes::default()
+        },
+        1,
+    );
+    chem.fill(0, |x, _| if (2.0..=4.0).contains(&x) { 1.0 } else { 0.0 });
+    let vx = vec![v; g.nodes()];
+    let vy = vec![0.0; g.nodes()];
+    let mut sp = SpeciesInputs::uniform(d);
+    sp.advected = true;
+    let inputs = StepInputs {
+        species: vec![sp],
+        velocity: Some(Velocity { vx: &vx, vy: &vy }),
+    };
+    let refused = chem.substeps(dt, &["c"], &inputs, false);
+    let substeps = chem.substeps(dt, &["c"], &inputs, true);
+    for _ in 0..steps {
+        chem.step(dt, &inputs, None).unwrap();
+    }
+    let c = chem.concentration(0);
+    let range = c
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    (refused, substeps, range)
+}
+
+#[test]
+fn explicit_advection_and_diffusion_are_limited_together() {
+    for scheme in [
+        AdvectionScheme::Upwind,
+        AdvectionScheme::VanLeer,
+        AdvectionScheme::Minmod,
+    ] {
+        let (refused, substeps, (lo, hi)) = advection_with_diffusion(scheme, 400);
+        // The step the guard used to pass blows up: the bound is real.
+        assert!(
+            hi > 10.0 || lo < -10.0,
+            "{scheme:?}: range {lo} .. {hi} after 400 unguarded steps"
+        );
+        let err = refused.unwrap_err();
+        assert_eq!(err.limit, Limit::Combined, "{scheme:?}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("combined forward-Euler number") && msg.contains("above the limit 1"),
+            "{msg}"
+        );
+        // |v| dt (1/dx + 1/dy) = 0.41 over its limit plus 2 D dt (1/dx^2 + 1/dy^2) = 0.64.
+        let limit = stability::advection_limit(scheme);
+        let expected = 0.41 / limit + 2.0 * 0.02 * 0.01 * (1600.0 + 1.0);
+        assert!(
+            (err.value - expected).abs() < 1e-12,
+            "{} vs {expected}",
+            err.value
+        );
+        assert_eq!(substeps, Ok(2), "{scheme:?}");
+        // Sub-stepped as the guard asks, the run keeps the maximum principle.
+        let g = Grid::new(401, 3, 0.0, 0.0, 0.025, 1.0).unwrap();
+        let mut chem = Chemistry::new(
+            g,
+            Schemes {
+                advection: scheme,
+                ..Schemes::default()
+            },
+            1,
+        );
+        chem.fill(0, |x, _| if (2.0..=4.0).contains(&x) { 1.0 } else { 0.0 });
+        let vx = vec![1.0; g.nodes()];
+        let vy = vec![0.0; g.nodes()];
+        let mut sp = SpeciesInputs::uniform(0.02);
+        sp.advected = true;
+        let inputs = StepInputs {
+            species: vec![sp],
+            velocity: Some(Velocity { vx: &vx, vy: &vy }),
+        };
+        chem.advance(4.0, 800, &inputs, None).unwrap();
+        let (lo, hi) = chem
+            .concentration(0)
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            });
+        assert!(
+            lo >= -1e-12 && hi <= 1.0 + 1e-12,
+            "{scheme:?}: range {lo} .. {hi} with the guard's sub-steps"
+        );
+    }
+    // Diffusion and decay share the update too: 2 D dt (1/dx^2 + 1/dy^2) + k dt <= 2.
+    let g = Grid::new(11, 11, 0.0, 0.0, 0.1, 0.1).unwrap();
+    let bounds = [SpeciesBounds {
+        species: "m".into(),
+        d_max: 1.0,
+        anisotropy: 1.0,
+        speed_max: 0.0,
+        decay_max: 100.0,
+    }];
+    let run = |dt| {
+        stability::check(
+            &g,
+            DiffusionScheme::Explicit,
+            AdvectionScheme::Upwind,
+            ReactionScheme::Explicit,
+            false,
+            dt,
+            &bounds,
+        )
+    };
+    // dt = 4e-3: diffusion number 0.8 (alone too large); dt = 2e-3: 0.4 and k dt = 0.2, each
+    // within its limit, but 0.8 + 0.1 = 0.9 <= 1; dt = 2.4e-3: 0.96 + 0.12 > 1.
+    assert_eq!(run(4e-3).unwrap_err().limit, Limit::Diffusion);
+    assert_eq!(run(2e-3), Ok(1));
+    assert_eq!(run(2.4e-3).unwrap_err().limit, Limit::Combined);
+}
+
 /// Steady state of D lap c = k c with c = 1 + y on the west side, zero flux elsewhere.
 /// Returns the final field, the largest |c| seen, and at every step the distance (in the
 /// node-area weighted 2-norm) to `reference`.
@@ -616,7 +748,8 @@ fn busy_run(diffusion: DiffusionScheme, reaction: ReactionScheme) -> Vec<Vec<f64
             *o1 = a * a - 0.5 * b;
         }
     };
-    let dt = 2e-3;
+    // Within the guard's combined limit (diffusion, advection and decay numbers summed: 0.97).
+    let dt = 1.5e-3;
     assert_eq!(chem.substeps(dt, &["a", "b"], &inputs, false), Ok(1));
     for _ in 0..20 {
         chem.step(dt, &inputs, Some(&reactions)).unwrap();

@@ -7,6 +7,13 @@
 //! - advection (CFL) number |v| dt (1/dx + 1/dy) <= 1 for upwind and central, <= 1/2 for the
 //!   limited schemes (TVD with forward Euler); advection is explicit in every scheme.
 //! - decay number k dt <= 2 with explicit reactions; the exponential update has no limit.
+//! - combined: where two or more of these act in the same forward-Euler update, the sum of
+//!   each number over its limit must be <= 1. Each limit alone is not enough: upwind with
+//!   explicit diffusion at Courant number C and r = D dt/dx^2 has the amplification factor
+//!   1 - 2 (C + 2 r) - k dt at the grid's highest wave number, so it is stable only if
+//!   C + 2 r + k dt / 2 <= 1 (the sum of the three ratios); for the limited schemes Harten's
+//!   TVD condition gives 2 C + 2 r <= 1 likewise. The central scheme is left out of the sum:
+//!   its forward-Euler condition is of another kind (v^2 dt <= 2 D, not guarded).
 
 use super::Grid;
 use crate::ir::model::{AdvectionScheme, DiffusionScheme, ReactionScheme};
@@ -49,6 +56,8 @@ pub enum Limit {
     Diffusion,
     Advection,
     Decay,
+    /// The sum of the diffusion, advection and decay numbers, each over its limit.
+    Combined,
 }
 
 /// An explicit step that would blow up.
@@ -62,7 +71,7 @@ pub struct StabilityError {
     pub dt: f64,
     /// The largest stable dt.
     pub max_dt: f64,
-    /// The coefficient behind the number (D, |v| or k).
+    /// The coefficient behind the number (D, |v| or k; 0 for the combined number).
     pub coefficient: f64,
 }
 
@@ -86,6 +95,13 @@ impl fmt::Display for StabilityError {
                 "explicit decay number k dt",
                 format!("k = {}", s3(self.coefficient)),
                 "or `numerics { reaction = exponential }`, which is stable for any dt",
+            ),
+            Limit::Combined => (
+                "combined forward-Euler number (the diffusion, advection and decay numbers, each \
+                 over its limit, summed)",
+                "each number alone within its limit".to_string(),
+                "or `numerics { substep = on }`, or an implicit diffusion scheme (`numerics { \
+                 diffusion = lod }` or `adi`), which leaves only advection and decay in the sum",
             ),
         };
         write!(
@@ -135,6 +151,17 @@ pub fn check(
         }
         if reaction == ReactionScheme::Explicit {
             numbers.push((Limit::Decay, s.decay_max * dt, DECAY_LIMIT, s.decay_max));
+        }
+        // The terms share one forward-Euler update: their ratios add up (see the module
+        // docs); central advection is not part of this bound.
+        let combined: f64 = numbers
+            .iter()
+            .filter(|n| !(n.0 == Limit::Advection && advection == AdvectionScheme::Central))
+            .map(|n| n.1 / n.2)
+            .sum();
+        let terms = numbers.iter().filter(|n| n.1 > 0.0).count();
+        if terms >= 2 {
+            numbers.push((Limit::Combined, combined, 1.0, 0.0));
         }
         for (limit, value, bound, coefficient) in numbers {
             let ratio = value / bound;
