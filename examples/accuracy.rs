@@ -1,23 +1,28 @@
-//! What accuracy costs in time: the grid solver's schemes against exact solutions, and the
-//! mechanics' time step (docs/accuracy.md).
+//! What accuracy costs in time: the grid solver's schemes against exact solutions, the
+//! default scene's morphogen on its own (frozen) tissue, and the mechanics' time step
+//! (docs/accuracy.md).
 //!
 //! ```text
-//! cargo run --release --example accuracy -- -o docs/accuracy               # quick: minutes
+//! cargo run --release --example accuracy -- -o docs/accuracy               # about 3 minutes
+//! cargo run --release --example accuracy -- -o docs/accuracy --only advection_front
 //! cargo run --release --example accuracy -- -o docs/accuracy --default-scene [--end 10]
 //! ```
 //!
 //! Writes `results.csv` (one row per run: problem, scheme, sweep, reference, grid, dt, relative
 //! L2 and max errors, wall time), `orders.csv` (fitted orders against theory), PNG plots
 //! (`cost_*.png`: error against wall time, one curve per scheme along its cheapest runs;
-//! `orders_*.png`: error against dx and against dt with the fitted orders) and `tables.md`.
-//! `--default-scene` adds the default scene (models/morphogen_growth.pm) at three time steps
-//! over five seeds (`default_scene.csv`, `default_scene.md`); it takes a long time.
+//! `orders_*.png`: error against dx and against dt with the fitted orders), `tables.md` and
+//! `default_profile.md` (the default scene's 1 % dx and dt and their cost). `--only` runs a
+//! subset of the problems. `--default-scene` adds the whole default scene
+//! (models/morphogen_growth.pm) at three time steps over five seeds (`default_scene.csv`,
+//! `default_scene.md`); it takes a long time.
 
 use plotters::prelude::*;
 use polymorph::chemistry::{
     BoundaryCondition, Chemistry, Grid, NodeValues, Reactions, Schemes, SpeciesInputs, StepInputs,
     Velocity,
 };
+use polymorph::coupling::{Coupling, GridGeometry};
 use polymorph::ir::model::{AdvectionScheme, DiffusionScheme, ReactionScheme, Side};
 use polymorph::lang::check::{Options, check_source};
 use polymorph::mechanics::random::Streams;
@@ -70,6 +75,13 @@ fn errors(g: &Grid, c: &[f64], exact: &[f64], rows: Option<usize>) -> (f64, f64)
     ((num / den).sqrt(), emax / vmax)
 }
 
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Least-squares slope of log(err) against log(h).
 fn slope(h: &[f64], err: &[f64]) -> f64 {
     let n = h.len() as f64;
@@ -112,10 +124,28 @@ fn diffusion_schemes() -> Vec<(String, Schemes)> {
 // ---------------------------------------------------------------------------------------
 // 1. The 1D steady gradient with the default scene's c1 constants (D = 32, k = 1)
 
+/// Peaceman-Rachford's classic cycle of step sizes for reaching a steady state: half steps
+/// dt/2 spaced geometrically from 1/mu_max (the stiffest mode, mu_max = 4 D / dx^2) to
+/// 1/(2 k) (the smoothest, damped by the decay). Each mode mu is damped by
+/// |1 - mu dt/2| / (1 + mu dt/2) <= 1/3 at the cycle's step nearest to 2/mu and never
+/// amplified at the others; one fixed large dt instead damps the stiff modes by a factor
+/// close to -1 per step (r = D dt / dx^2 in the thousands), which is what left ADI
+/// unconverged within 4000 steps before.
+fn adi_cycle(d: f64, k: f64, dx: f64) -> Vec<f64> {
+    let (h_min, h_max) = (dx * dx / (4.0 * d), 0.5 / k);
+    let m = ((h_max / h_min).ln() / 4f64.ln()).ceil().max(1.0) as usize + 1;
+    (0..m)
+        .map(|i| 2.0 * h_min * (h_max / h_min).powf(i as f64 / (m - 1) as f64))
+        .collect()
+}
+
 fn gradient_1d(rows: &mut Vec<Row>) {
     let (d, k, len) = (32.0f64, 1.0f64, 15.0f64);
     let lambda = (d / k).sqrt();
     let j = d / lambda; // c(0) ~ 1
+    // The distance to the discrete steady state, far below the smallest discretisation error
+    // (about 1e-5 at dx = 1/16).
+    let tolerance = 1e-10;
     for (name, schemes) in diffusion_schemes() {
         for cells in [15usize, 30, 60, 120, 240] {
             let dx = len / cells as f64;
@@ -128,34 +158,44 @@ fn gradient_1d(rows: &mut Vec<Row>) {
                 species: vec![sp],
                 velocity: None,
             };
-            let dt = match schemes.diffusion {
-                DiffusionScheme::Explicit => 0.9 * 0.5 / (d * (1.0 / (dx * dx) + 1.0)),
-                _ => 0.5 / k,
+            // The fixed point of every scheme here is the discrete steady state at any dt
+            // (explicit: c + dt (L c + R); LOD: y-uniform, no splitting error; ADI: the
+            // sources in both half steps), so the step sizes only decide how fast it comes.
+            let dts = match schemes.diffusion {
+                DiffusionScheme::Explicit => {
+                    vec![0.9 * 0.5 / (d * (1.0 / (dx * dx) + 1.0))]
+                }
+                DiffusionScheme::Lod => vec![0.5 / k],
+                DiffusionScheme::Adi => adi_cycle(d, k, dx),
             };
-            assert_eq!(chem.substeps(dt, &["c"], &inputs, false), Ok(1));
+            for &dt in &dts {
+                assert_eq!(chem.substeps(dt, &["c"], &inputs, false), Ok(1));
+            }
+            // The slowest mode's contraction per cycle (one step, or ADI's whole cycle): the
+            // distance to the fixed point is at most change / (1 - rho) once the change over
+            // a cycle is measured. Explicit and LOD: the smoothest mode, 1 - k dt; ADI: every
+            // mode by 1/3 or more (1/2 taken).
+            let rho = match schemes.diffusion {
+                DiffusionScheme::Adi => 0.5,
+                _ => 1.0 - k * dts[0],
+            };
             let clock = Instant::now();
-            let mut prev = chem.concentration(0).to_vec();
             let mut steps = 0;
+            let mut start = chem.concentration(0).to_vec();
             loop {
-                chem.step(dt, &inputs, Some(&Decay(k))).unwrap();
-                steps += 1;
+                for &dt in &dts {
+                    chem.step(dt, &inputs, Some(&Decay(k))).unwrap();
+                }
+                steps += dts.len();
                 let c = chem.concentration(0);
-                let change = c
-                    .iter()
-                    .zip(&prev)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                prev.copy_from_slice(c);
-                // Implicit steps stall at round-off a little above this: a step cap ends them.
-                let cap = if schemes.diffusion == DiffusionScheme::Explicit {
-                    1_000_000
-                } else {
-                    4_000
-                };
-                if change < 1e-10 * dt || steps >= cap {
+                let change = max_abs_diff(c, &start);
+                start.copy_from_slice(c);
+                if change < tolerance * (1.0 - rho) {
                     break;
                 }
+                assert!(steps < 2_000_000, "{name} at dx = {dx}: change {change:e}");
             }
+            let dt = dts.iter().copied().fold(0.0, f64::max);
             let wall = clock.elapsed().as_secs_f64();
             let exact: Vec<f64> = (0..g.nodes())
                 .map(|p| {
@@ -286,20 +326,49 @@ fn gaussian_2d(rows: &mut Vec<Row>) {
 }
 
 // ---------------------------------------------------------------------------------------
-// 3. Advection of a bump (with a little diffusion, so that the exact solution is a
-//    spreading Gaussian and the central scheme is stable)
+// 3. Advection with v = 1 on [0, 20] and a little diffusion D (so that the exact solutions
+//    are known and the central scheme is stable), to t = 4, from width sigma_0 = 1 at x = 5:
+//    - `advection`: a Gaussian bump (exact: a moving, spreading Gaussian). Its peak is a
+//      smooth extremum, where the limiters clip the slope to zero.
+//    - `advection_front`: a smooth monotone front, 0.5 erfc of a spreading width (the
+//      initial front convolved with the heat kernel). No extremum: the limiters stay on their
+//      smooth branch everywhere, the case the textbook orders (upwind 1, the others 2) are
+//      stated for.
+//    sigma_0 = 1 makes upwind's numerical spreading v dx t (1 - C) small against the
+//    profile's sigma^2 (1.16 at t = 4) on the sweep's grids (its asymptotic regime); both
+//    domain edges stay 5 widths from the profile (exact values 0 or 1 there to 1e-6).
 
 const ADV_D: f64 = 0.02;
+const ADV_T: f64 = 4.0;
+const ADV_LEN: f64 = 20.0;
+const ADV_X0: f64 = 5.0;
+const ADV_W: f64 = 1.0;
 
-fn bump(t: f64, x: f64) -> f64 {
-    let s0 = 0.4 * 0.4;
-    let s = s0 + 2.0 * ADV_D * t;
-    (s0 / s).sqrt() * (-(x - 2.5 - t) * (x - 2.5 - t) / (2.0 * s)).exp()
+/// sigma(t)^2 of both profiles.
+fn adv_width2(t: f64) -> f64 {
+    ADV_W * ADV_W + 2.0 * ADV_D * t
 }
 
-fn advect_run(scheme: AdvectionScheme, cells: usize, steps: usize) -> (Grid, Vec<f64>, f64) {
-    let t_end = 4.0;
-    let dx = 10.0 / cells as f64;
+fn bump(t: f64, x: f64) -> f64 {
+    let s = adv_width2(t);
+    let u = x - ADV_X0 - t;
+    (ADV_W * ADV_W / s).sqrt() * (-u * u / (2.0 * s)).exp()
+}
+
+fn front(t: f64, x: f64) -> f64 {
+    let u = x - ADV_X0 - t;
+    0.5 * libm::erfc(u / (2.0 * adv_width2(t)).sqrt())
+}
+
+/// Advects `profile` to t = 4 in `steps` steps on `cells` cells; None where the stability
+/// guard refuses the step (no run is ever made above a limit).
+fn advect_run(
+    scheme: AdvectionScheme,
+    profile: fn(f64, f64) -> f64,
+    cells: usize,
+    steps: usize,
+) -> Option<(Grid, Vec<f64>, f64)> {
+    let dx = ADV_LEN / cells as f64;
     let g = Grid::new(cells + 1, 3, 0.0, 0.0, dx, 1.0).unwrap();
     let mut chem = Chemistry::new(
         g,
@@ -309,7 +378,7 @@ fn advect_run(scheme: AdvectionScheme, cells: usize, steps: usize) -> (Grid, Vec
         },
         1,
     );
-    chem.fill(0, |x, _| bump(0.0, x));
+    chem.fill(0, |x, _| profile(0.0, x));
     let vx = vec![1.0; g.nodes()];
     let vy = vec![0.0; g.nodes()];
     let mut sp = SpeciesInputs::uniform(ADV_D);
@@ -318,77 +387,86 @@ fn advect_run(scheme: AdvectionScheme, cells: usize, steps: usize) -> (Grid, Vec
         species: vec![sp],
         velocity: Some(Velocity { vx: &vx, vy: &vy }),
     };
-    assert_eq!(
-        chem.substeps(t_end / steps as f64, &["c"], &inputs, false),
-        Ok(1)
-    );
+    if chem.substeps(ADV_T / steps as f64, &["c"], &inputs, false) != Ok(1) {
+        return None;
+    }
     let clock = Instant::now();
-    chem.advance(t_end, steps, &inputs, None).unwrap();
-    (
+    chem.advance(ADV_T, steps, &inputs, None).unwrap();
+    Some((
         g,
         chem.concentration(0).to_vec(),
         clock.elapsed().as_secs_f64(),
-    )
+    ))
 }
 
-fn advection(rows: &mut Vec<Row>) {
-    let t_end = 4.0;
-    for (name, scheme) in [
-        ("upwind", AdvectionScheme::Upwind),
-        ("van_leer", AdvectionScheme::VanLeer),
-        ("minmod", AdvectionScheme::Minmod),
-        ("central", AdvectionScheme::Central),
-    ] {
-        // Space: dt ~ dx^2 (Courant 0.1 at dx = 0.1), so the forward-Euler error is small.
-        for cells in [100usize, 200, 400, 800] {
-            let r = cells / 100;
-            let steps = 400 * r * r * r;
-            let (g, c, wall) = advect_run(scheme, cells, steps);
-            let exact: Vec<f64> = (0..g.nodes()).map(|p| bump(t_end, g.x(p % g.nx))).collect();
-            let (l2, max) = errors(&g, &c, &exact, Some(1));
-            rows.push(Row {
-                problem: "advection",
-                scheme: name.into(),
-                sweep: "space",
-                reference: "exact",
-                nx: g.nx,
-                ny: g.ny,
-                dx: g.dx,
-                dt: t_end / steps as f64,
-                steps,
-                l2,
-                max,
-                wall,
-            });
+const ADVECTION_SCHEMES: [(&str, AdvectionScheme); 4] = [
+    ("upwind", AdvectionScheme::Upwind),
+    ("van_leer", AdvectionScheme::VanLeer),
+    ("minmod", AdvectionScheme::Minmod),
+    ("central", AdvectionScheme::Central),
+];
+
+/// One advection problem: the space sweep (dx = 0.1 to 0.0125), the time sweep (dx = 0.1).
+fn advection_problem(rows: &mut Vec<Row>, problem: &'static str, profile: fn(f64, f64) -> f64) {
+    let row = |scheme: &str, sweep, reference, g: &Grid, steps: usize, e: (f64, f64), wall| Row {
+        problem,
+        scheme: scheme.into(),
+        sweep,
+        reference,
+        nx: g.nx,
+        ny: g.ny,
+        dx: g.dx,
+        dt: ADV_T / steps as f64,
+        steps,
+        l2: e.0,
+        max: e.1,
+        wall,
+    };
+    for (name, scheme) in ADVECTION_SCHEMES {
+        // Space: the space-discrete solution, without the forward-Euler error: two runs at
+        // dt = 2 dx^2 and dt / 2 extrapolated to dt -> 0 (2 c(dt/2) - c(dt), Richardson; the
+        // time error left is O(dt^2) = O(dx^4)). The run at dt / 2 is a cost row.
+        for cells in [200usize, 400, 800, 1600] {
+            let dx = ADV_LEN / cells as f64;
+            let steps = (ADV_T / (2.0 * dx * dx)).round() as usize;
+            let (g, coarse, _) = advect_run(scheme, profile, cells, steps).expect("stable");
+            let (_, fine, wall) = advect_run(scheme, profile, cells, 2 * steps).expect("stable");
+            let exact: Vec<f64> = (0..g.nodes())
+                .map(|p| profile(ADV_T, g.x(p % g.nx)))
+                .collect();
+            let c: Vec<f64> = fine.iter().zip(&coarse).map(|(f, c)| 2.0 * f - c).collect();
+            let e = errors(&g, &c, &exact, Some(1));
+            rows.push(row(name, "space", "exact (dt -> 0)", &g, steps, e, wall));
+            let e = errors(&g, &fine, &exact, Some(1));
+            rows.push(row(name, "cost", "exact", &g, 2 * steps, e, wall));
         }
-        // Time: dx = 0.025, Courant 0.4 down to 0.025, against Courant 0.003125.
-        let cells = 400;
-        let (g, reference, _) = advect_run(scheme, cells, 51_200);
-        let exact: Vec<f64> = (0..g.nodes()).map(|p| bump(t_end, g.x(p % g.nx))).collect();
+        // Time: dx = 0.1, Courant number 0.25 down to 1/64 (each within the guard's combined
+        // limit), against the same grid at Courant number 1/1024: the space error cancels,
+        // what is left is the forward-Euler error.
+        let cells = 200;
+        let (g, reference, _) = advect_run(scheme, profile, cells, 160 << 8).expect("stable");
+        let exact: Vec<f64> = (0..g.nodes())
+            .map(|p| profile(ADV_T, g.x(p % g.nx)))
+            .collect();
         for k in 0..5 {
-            let steps = 400usize << k;
-            let (_, c, wall) = advect_run(scheme, cells, steps);
+            let steps = 160usize << k;
+            let (_, c, wall) = advect_run(scheme, profile, cells, steps).expect("stable");
             for (sweep, reference, e) in
                 [("time", "fine-dt", &reference), ("cost", "exact", &exact)]
             {
-                let (l2, max) = errors(&g, &c, e, Some(1));
-                rows.push(Row {
-                    problem: "advection",
-                    scheme: name.into(),
-                    sweep,
-                    reference,
-                    nx: g.nx,
-                    ny: g.ny,
-                    dx: g.dx,
-                    dt: t_end / steps as f64,
-                    steps,
-                    l2,
-                    max,
-                    wall,
-                });
+                let e = errors(&g, &c, e, Some(1));
+                rows.push(row(name, sweep, reference, &g, steps, e, wall));
             }
         }
     }
+}
+
+fn advection(rows: &mut Vec<Row>) {
+    advection_problem(rows, "advection", bump);
+}
+
+fn advection_front(rows: &mut Vec<Row>) {
+    advection_problem(rows, "advection_front", front);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -476,6 +554,587 @@ fn decay_mode(rows: &mut Vec<Row>) {
 }
 
 // ---------------------------------------------------------------------------------------
+// 6. The default scene's morphogen c1 on its own tissue, frozen at the end of a run
+//
+// The default scene (models/morphogen_growth.pm, seed 1) is run to t = 10; its tissue is then
+// held fixed and c1's equation, D lap c - k1 c + (founder) k3 with the cells' own sampled D
+// and k1, is solved on grids of 51 to 801 nodes a side over the same domain with the
+// project's scatter (node -> parent cell) and solver. Space: the steady state on each grid
+// against the 801 grid's. Time: the 101 grid (the scene's dx = 0.3) from c = 0 to t = 1 (one
+// decay time, a profile still building up) against the same grid's dt -> 0 solution. A frozen
+// tissue measures the grid's discretisation error only: not the mechanics, whose
+// trajectories diverge between runs at different dt.
+
+struct FrozenScene {
+    tissue: Tissue,
+    /// Per cell: c1's diffusivity, k1, and the production k3 (founder cells only).
+    diffusivity: Vec<f64>,
+    decay: Vec<f64>,
+    production: Vec<f64>,
+    d_outside: f64,
+    k_outside: f64,
+    x0: f64,
+    y0: f64,
+    len: f64,
+    schemes: Schemes,
+    /// The run: wall time, chemistry time, steps, grid nodes, species.
+    run_wall: f64,
+    run_chemistry: f64,
+    run_steps: u64,
+    run_nodes: usize,
+    run_species: usize,
+    founder_nodes_default_grid: usize,
+}
+
+fn frozen_default_scene() -> FrozenScene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let text = std::fs::read_to_string(&path).unwrap();
+    // The equation solved below is this model's c1, and its domain is square.
+    assert!(text.contains("reaction = -k1 * c1 + (cell.type == founder) * k3"));
+    assert!(text.contains("domain { x = -15 .. 15; y = -15 .. 15; dx = 0.3 }"));
+    let checked = check_source(&text, &path, &Options::default());
+    let ir = checked.ir.expect("the default scene checks");
+    let clock = Instant::now();
+    let mut e = Engine::new(ir, 1, true).unwrap();
+    while e.step < e.total_steps() {
+        e.advance().unwrap();
+    }
+    let run_wall = clock.elapsed().as_secs_f64();
+    let ir = &e.ir;
+    let kinetic = |name: &str| ir.kinetics.iter().position(|k| k.name == name).unwrap();
+    let (k1, k3) = (kinetic("k1"), kinetic("k3"));
+    let c1 = ir.species.iter().position(|s| s.name == "c1").unwrap();
+    let founder = ir.cell_types.iter().position(|t| t == "founder").unwrap() as u32;
+    let t = &e.tissue;
+    let n = t.cell_count();
+    let column = |c: Option<usize>| t.columns[c.expect("a sampled column")].clone();
+    let diffusivity = column(e.layout.diffusivity[c1]);
+    let decay = column(e.layout.kinetic[k1]);
+    let k3_value = match &ir.kinetics[k3].inside {
+        polymorph::ir::model::CellValue::Sampled(polymorph::ir::model::Distribution::Constant(
+            v,
+        )) => *v,
+        other => panic!("k3 is {other:?}"),
+    };
+    let production: Vec<f64> = (0..n)
+        .map(|p| {
+            if t.cell_type[p] == founder {
+                k3_value
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    assert_eq!(production.iter().filter(|&&v| v > 0.0).count(), 1);
+    let g = e.grid.as_mut().expect("a grid");
+    let founder_cell = production.iter().position(|&v| v > 0.0).unwrap();
+    let founder_nodes_default_grid = g
+        .coupling
+        .as_mut()
+        .and_then(|c| c.node_count(founder_cell))
+        .unwrap_or(0);
+    let d = &ir.domain;
+    assert_eq!(d.x1 - d.x0, d.y1 - d.y0);
+    eprintln!(
+        "default scene to t = {}: {n} cells, {:.1} s",
+        e.time, run_wall
+    );
+    FrozenScene {
+        tissue: e.tissue.clone(),
+        diffusivity,
+        decay,
+        production,
+        d_outside: ir.species[c1].diffusivity.outside,
+        k_outside: ir.kinetics[k1].outside,
+        x0: d.x0,
+        y0: d.y0,
+        len: d.x1 - d.x0,
+        schemes: Schemes::from_numerics(&ir.numerics),
+        run_wall,
+        run_chemistry: e.timers.chemistry.as_secs_f64(),
+        run_steps: e.step,
+        run_nodes: d.nodes(),
+        run_species: ir.species.len(),
+        founder_nodes_default_grid,
+    }
+}
+
+/// Linear kinetics per node: R = -k c + s.
+struct Linear<'a> {
+    k: &'a [f64],
+    s: &'a [f64],
+}
+
+impl Reactions for Linear<'_> {
+    fn rates(&self, _t: f64, first: usize, c: &[&[f64]], out: &mut [&mut [f64]]) {
+        let (k, s) = (&self.k[first..], &self.s[first..]);
+        for (i, (o, v)) in out[0].iter_mut().zip(c[0]).enumerate() {
+            *o = -k[i] * v + s[i];
+        }
+    }
+}
+
+/// The scene's c1 coefficients scattered onto an n x n grid over the domain.
+struct ProfileGrid {
+    grid: Grid,
+    d: Vec<f64>,
+    k: Vec<f64>,
+    s: Vec<f64>,
+}
+
+impl ProfileGrid {
+    fn new(scene: &FrozenScene, n: usize) -> ProfileGrid {
+        let dx = scene.len / (n - 1) as f64;
+        let grid = Grid::new(n, n, scene.x0, scene.y0, dx, dx).unwrap();
+        let geom = GridGeometry::new(n, n, scene.x0, scene.y0, dx, dx).unwrap();
+        let mut coupling = Coupling::new(geom).unwrap();
+        coupling.scatter(&scene.tissue).unwrap();
+        let field = |per_cell: &[f64], outside: f64| {
+            let mut out = vec![0.0; n * n];
+            coupling.fill(per_cell, outside, &mut out).unwrap();
+            out
+        };
+        ProfileGrid {
+            grid,
+            d: field(&scene.diffusivity, scene.d_outside),
+            k: field(&scene.decay, scene.k_outside),
+            s: field(&scene.production, 0.0),
+        }
+    }
+
+    fn inputs(&self) -> StepInputs<'_> {
+        let mut sp = SpeciesInputs::uniform(0.0);
+        sp.diffusivity = NodeValues::PerNode(&self.d);
+        sp.decay = NodeValues::PerNode(&self.k);
+        StepInputs {
+            species: vec![sp],
+            velocity: None,
+        }
+    }
+
+    fn reactions(&self) -> Linear<'_> {
+        Linear {
+            k: &self.k,
+            s: &self.s,
+        }
+    }
+
+    /// The discrete steady state of the model's explicit scheme, reached with
+    /// ADI's cycle of step sizes (ADI's fixed point is the same discrete steady state at any
+    /// dt); returns it and the steps taken.
+    fn steady(&self, form: polymorph::ir::model::DiffusionForm) -> (Vec<f64>, usize) {
+        let schemes = Schemes {
+            diffusion: DiffusionScheme::Adi,
+            form,
+            ..Schemes::default()
+        };
+        let mut chem = Chemistry::new(self.grid, schemes, 1);
+        let inputs = self.inputs();
+        let d_max = self.d.iter().copied().fold(0.0, f64::max);
+        let k_max = self.k.iter().copied().fold(0.0, f64::max);
+        let dts = adi_cycle(d_max, k_max, self.grid.dx);
+        for &dt in &dts {
+            assert_eq!(chem.substeps(dt, &["c1"], &inputs, false), Ok(1));
+        }
+        let reactions = self.reactions();
+        let mut start = chem.concentration(0).to_vec();
+        let mut steps = 0;
+        loop {
+            for &dt in &dts {
+                chem.step(dt, &inputs, Some(&reactions)).unwrap();
+            }
+            steps += dts.len();
+            let c = chem.concentration(0);
+            let cmax = c.iter().copied().fold(0.0, f64::max);
+            let change = max_abs_diff(c, &start);
+            start.copy_from_slice(c);
+            if change < 1e-10 * cmax {
+                break;
+            }
+            assert!(steps < 100_000, "no steady state: change {change:e}");
+        }
+        (start, steps)
+    }
+
+    /// c1 at t = 1 from c = 0 with `steps` steps of the given schemes (None if unstable), and
+    /// the wall time.
+    fn transient(&self, schemes: Schemes, steps: usize) -> Option<(Vec<f64>, f64)> {
+        let mut chem = Chemistry::new(self.grid, schemes, 1);
+        let inputs = self.inputs();
+        let dt = PROFILE_T / steps as f64;
+        if chem.substeps(dt, &["c1"], &inputs, false) != Ok(1) {
+            return None;
+        }
+        let reactions = self.reactions();
+        let clock = Instant::now();
+        chem.advance(PROFILE_T, steps, &inputs, Some(&reactions))
+            .unwrap();
+        Some((
+            chem.concentration(0).to_vec(),
+            clock.elapsed().as_secs_f64(),
+        ))
+    }
+}
+
+const PROFILE_T: f64 = 1.0;
+
+/// The coarse grid's nodes taken from a finer grid whose spacing divides it.
+fn inject(fine: &Grid, c: &[f64], coarse: &Grid) -> Vec<f64> {
+    let r = ((coarse.dx / fine.dx).round()) as usize;
+    assert_eq!((coarse.nx - 1) * r, fine.nx - 1);
+    (0..coarse.nodes())
+        .map(|p| c[fine.index((p % coarse.nx) * r, (p / coarse.nx) * r)])
+        .collect()
+}
+
+/// Where log(err) against log(h) crosses `level`, between the measured points (None if
+/// it does not within them).
+fn crossing(h: &[f64], err: &[f64], level: f64) -> Option<f64> {
+    let mut pts: Vec<(f64, f64)> = h.iter().copied().zip(err.iter().copied()).collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts.windows(2).find_map(|w| {
+        let ((h0, e0), (h1, e1)) = (w[0], w[1]);
+        ((e0 - level) * (e1 - level) <= 0.0 && e0 != e1).then(|| {
+            let f = (level.ln() - e0.ln()) / (e1.ln() - e0.ln());
+            (h0.ln() + f * (h1.ln() - h0.ln())).exp()
+        })
+    })
+}
+
+/// ns per node and step of these schemes on this grid (c1 alone, one thread).
+fn step_cost(pg: &ProfileGrid, schemes: Schemes, dt: f64) -> f64 {
+    let mut chem = Chemistry::new(pg.grid, schemes, 1);
+    let inputs = pg.inputs();
+    let reactions = pg.reactions();
+    let steps = (2e7 / pg.grid.nodes() as f64).ceil() as usize;
+    let clock = Instant::now();
+    for _ in 0..steps {
+        chem.step(dt, &inputs, Some(&reactions)).unwrap();
+    }
+    clock.elapsed().as_secs_f64() * 1e9 / (steps * pg.grid.nodes()) as f64
+}
+
+fn default_profile(rows: &mut Vec<Row>) -> String {
+    let scene = frozen_default_scene();
+    let form = scene.schemes.form;
+    let mut md = String::new();
+    let cells = scene.tissue.cell_count();
+    writeln!(
+        md,
+        "The default scene (seed 1) run to t = 10 at its own dx = 0.3 and dt = 1e-4: {cells} \
+         cells; wall time {:.1} s, of which chemistry {:.1} s ({} steps, {} nodes, {} species: \
+         {:.1} ns per node-step and species, JIT reactions, one thread). The founder cell \
+         covers {} nodes of that grid.\n",
+        scene.run_wall,
+        scene.run_chemistry,
+        scene.run_steps,
+        scene.run_nodes,
+        scene.run_species,
+        scene.run_chemistry * 1e9
+            / (scene.run_steps as f64 * scene.run_nodes as f64 * scene.run_species as f64),
+        scene.founder_nodes_default_grid,
+    )
+    .unwrap();
+
+    // Space: steady states against the 801 grid's.
+    let fine = ProfileGrid::new(&scene, 801);
+    let (reference, ref_steps) = fine.steady(form);
+    eprintln!("default_profile: 801 x 801 steady state in {ref_steps} ADI steps");
+    let mut space = Vec::new();
+    for n in [51usize, 101, 201, 401] {
+        let pg = ProfileGrid::new(&scene, n);
+        let clock = Instant::now();
+        let (c, steps) = pg.steady(form);
+        let wall = clock.elapsed().as_secs_f64();
+        if n == 101 {
+            // ADI's fixed point is the model's explicit scheme's steady state: explicit
+            // steps from it change nothing beyond round-off.
+            let mut chem = Chemistry::new(pg.grid, scene.schemes, 1);
+            chem.concentration_mut(0).copy_from_slice(&c);
+            let inputs = pg.inputs();
+            let dt = 1e-4;
+            assert_eq!(chem.substeps(dt, &["c1"], &inputs, false), Ok(1));
+            for _ in 0..100 {
+                chem.step(dt, &inputs, Some(&pg.reactions())).unwrap();
+            }
+            let drift = max_abs_diff(chem.concentration(0), &c);
+            let cmax = c.iter().copied().fold(0.0, f64::max);
+            assert!(
+                drift < 1e-9 * cmax,
+                "explicit drift {drift:e} from ADI's steady state"
+            );
+        }
+        let e = errors(
+            &pg.grid,
+            &c,
+            &inject(&fine.grid, &reference, &pg.grid),
+            None,
+        );
+        // The founder's source as the grid sees it: its nodes times dx^2.
+        let source_area = pg.s.iter().filter(|&&v| v > 0.0).count() as f64 * pg.grid.dx.powi(2);
+        space.push((pg.grid.dx, e, source_area));
+        rows.push(Row {
+            problem: "default_profile",
+            scheme: "steady state".into(),
+            sweep: "space",
+            reference: "801 nodes",
+            nx: n,
+            ny: n,
+            dx: pg.grid.dx,
+            dt: 0.0,
+            steps,
+            l2: e.0,
+            max: e.1,
+            wall,
+        });
+    }
+    let founder_area = {
+        let p = scene.production.iter().position(|&v| v > 0.0).unwrap();
+        scene.tissue.area(p)
+    };
+    let fine_source = fine.s.iter().filter(|&&v| v > 0.0).count() as f64 * fine.grid.dx.powi(2);
+    let h: Vec<f64> = space.iter().map(|s| s.0).collect();
+    let l2: Vec<f64> = space.iter().map(|s| s.1.0).collect();
+    let max: Vec<f64> = space.iter().map(|s| s.1.1).collect();
+    let dx_l2 = crossing(&h, &l2, 0.01);
+    let dx_max = crossing(&h, &max, 0.01);
+
+    // Time: the scene's grid, t = 0 .. 1, against the dt -> 0 solution (explicit at its
+    // smallest dt, Richardson-extrapolated: 2 c(dt/2) - c(dt)).
+    let pg = ProfileGrid::new(&scene, 101);
+    let mut explicit_limit = 0.0;
+    {
+        let chem = Chemistry::new(pg.grid, scene.schemes, 1);
+        if let Err(e) = chem.substeps(1.0, &["c1"], &pg.inputs(), false) {
+            explicit_limit = e.max_dt;
+        }
+    }
+    assert!(explicit_limit > 0.0);
+    let first = (PROFILE_T / (0.9 * explicit_limit)).ceil() as usize;
+    let explicit_steps: Vec<usize> = (0..5).map(|k| first << k).collect();
+    let smallest = *explicit_steps.last().unwrap();
+    let (c1, _) = pg.transient(scene.schemes, smallest).unwrap();
+    let (c2, _) = pg.transient(scene.schemes, 2 * smallest).unwrap();
+    let reference: Vec<f64> = c2.iter().zip(&c1).map(|(b, a)| 2.0 * b - a).collect();
+    let mut time_rows: Vec<(String, f64, (f64, f64), f64)> = Vec::new();
+    let with = |diffusion, reaction| Schemes {
+        diffusion,
+        reaction,
+        ..scene.schemes
+    };
+    // Down to dt = 4e-4: LOD and ADI with the exponential update need small steps here (the
+    // founder's source is a spike on a few nodes, see docs/accuracy.md).
+    let implicit_steps: Vec<usize> = (0..10).map(|k| 5usize << k).collect();
+    for (name, schemes, steps) in [
+        ("explicit", scene.schemes, &explicit_steps),
+        (
+            "lod",
+            with(DiffusionScheme::Lod, ReactionScheme::Explicit),
+            &implicit_steps,
+        ),
+        (
+            "adi",
+            with(DiffusionScheme::Adi, ReactionScheme::Explicit),
+            &implicit_steps,
+        ),
+        (
+            "adi+exp",
+            with(DiffusionScheme::Adi, ReactionScheme::Exponential),
+            &implicit_steps,
+        ),
+    ] {
+        for &n in steps {
+            let Some((c, wall)) = pg.transient(schemes, n) else {
+                continue;
+            };
+            let e = errors(&pg.grid, &c, &reference, None);
+            let dt = PROFILE_T / n as f64;
+            time_rows.push((name.to_string(), dt, e, wall));
+            rows.push(Row {
+                problem: "default_profile",
+                scheme: name.into(),
+                sweep: "time",
+                reference: "dt -> 0",
+                nx: pg.grid.nx,
+                ny: pg.grid.ny,
+                dx: pg.grid.dx,
+                dt,
+                steps: n,
+                l2: e.0,
+                max: e.1,
+                wall,
+            });
+        }
+    }
+
+    writeln!(
+        md,
+        "| nodes a side | dx | relative L2 error | relative max error | founder's nodes x dx^2 \
+         over its area |\n| --- | --- | --- | --- | --- |"
+    )
+    .unwrap();
+    for (dx, e, source) in &space {
+        writeln!(
+            md,
+            "| {} | {:.4} | {:.2e} | {:.2e} | {:.4} |",
+            (scene.len / dx).round() as usize + 1,
+            dx,
+            e.0,
+            e.1,
+            source / founder_area
+        )
+        .unwrap();
+    }
+    writeln!(
+        md,
+        "| 801 (reference) | {:.4} | | | {:.4} |",
+        fine.grid.dx,
+        fine_source / founder_area
+    )
+    .unwrap();
+    // How well a grid of spacing dx samples the founder's area, over 64 placements of the
+    // grid (shifts by fractions of dx): the source's error that one placement happens to have.
+    let founder_cell = {
+        let p = scene.production.iter().position(|&v| v > 0.0).unwrap();
+        let r = scene.tissue.range(p);
+        let mut t = Tissue::new();
+        t.push_cell(&scene.tissue.x[r.clone()], &scene.tissue.y[r], 0, 0.0);
+        t
+    };
+    writeln!(
+        md,
+        "\n| dx | founder's nodes x dx^2 over its area, RMS deviation from 1 over 64 grid \
+         placements | largest |\n| --- | --- | --- |"
+    )
+    .unwrap();
+    for n in [51usize, 101, 151, 201, 301, 401] {
+        let dx = scene.len / (n - 1) as f64;
+        let mut devs = Vec::new();
+        for a in 0..8 {
+            for b in 0..8 {
+                let (ox, oy) = ((a as f64 + 0.5) / 8.0 * dx, (b as f64 + 0.5) / 8.0 * dx);
+                let geom = GridGeometry::new(n, n, scene.x0 + ox, scene.y0 + oy, dx, dx).unwrap();
+                let mut coupling = Coupling::new(geom).unwrap();
+                coupling.scatter(&founder_cell).unwrap();
+                let nodes = coupling.node_count(0).unwrap();
+                devs.push(nodes as f64 * dx * dx / founder_area - 1.0);
+            }
+        }
+        let rms = (devs.iter().map(|d| d * d).sum::<f64>() / devs.len() as f64).sqrt();
+        let worst = devs.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        writeln!(md, "| {dx:.3} | {rms:.4} | {worst:.4} |").unwrap();
+    }
+    let show = |v: Option<f64>| v.map_or("beyond the sweep".to_string(), |x| format!("{x:.2}"));
+    writeln!(
+        md,
+        "\nSteady c1 against the 801-node grid's (dx = {:.4}). A 1 % error is reached at dx = {} \
+         (L2) and dx = {} (max), by log-log interpolation between the grids.\n",
+        fine.grid.dx,
+        show(dx_l2),
+        show(dx_max)
+    )
+    .unwrap();
+    writeln!(
+        md,
+        "| scheme | dt | relative L2 error | relative max error |\n| --- | --- | --- | --- |"
+    )
+    .unwrap();
+    for (name, dt, e, _) in &time_rows {
+        writeln!(md, "| {name} | {dt:.3e} | {:.2e} | {:.2e} |", e.0, e.1).unwrap();
+    }
+    writeln!(
+        md,
+        "\nc1 at t = 1 from c = 0 on the 101-node grid (dx = 0.3) against its dt -> 0 \
+         solution. The explicit scheme's stability limit on this tissue is dt = {:.3e}.\n",
+        explicit_limit
+    )
+    .unwrap();
+    let mut adi_dt = None;
+    for name in ["explicit", "lod", "adi", "adi+exp"] {
+        let sel: Vec<&(String, f64, (f64, f64), f64)> =
+            time_rows.iter().filter(|r| r.0 == name).collect();
+        let h: Vec<f64> = sel.iter().map(|r| r.1).collect();
+        let l2: Vec<f64> = sel.iter().map(|r| r.2.0).collect();
+        let max: Vec<f64> = sel.iter().map(|r| r.2.1).collect();
+        let hmax = h.iter().copied().fold(0.0, f64::max);
+        let at = |v: Option<f64>, errs: &[f64]| match v {
+            Some(x) => format!("{x:.3}"),
+            None if errs.iter().all(|&e| e < 0.01) => {
+                format!("above {hmax:.3e} (every stable dt is within 1 %)")
+            }
+            None => "below the sweep".into(),
+        };
+        writeln!(
+            md,
+            "- {name}: 1 % at dt = {} (L2), {} (max)",
+            at(crossing(&h, &l2, 0.01), &l2),
+            at(crossing(&h, &max, 0.01), &max)
+        )
+        .unwrap();
+        if name == "adi" {
+            adi_dt = crossing(&h, &l2, 0.01);
+        }
+    }
+    // Cost: the explicit step (the scene's scheme) and an ADI step per node, and what the
+    // scene's run (its steps, both species) would spend in chemistry on each grid; the
+    // explicit scheme sub-steps where its limit falls below the scene's dt.
+    let scene_dt = 10.0 / scene.run_steps as f64;
+    let adi_dt = adi_dt.expect("ADI reaches 1 % within its sweep");
+    let engine_ns = scene.run_chemistry * 1e9
+        / (scene.run_steps as f64 * scene.run_nodes as f64 * scene.run_species as f64);
+    writeln!(
+        md,
+        "\n| nodes a side | dx | explicit limit dt | sub-steps per dt = {scene_dt:e} | explicit ns \
+         per node-step | the scene's chemistry, explicit [s] | the same at the engine's ns [s] \
+         | ADI ns per node-step | the scene's chemistry, ADI at dt = {adi_dt:.3} [s] |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    )
+    .unwrap();
+    let mut engine_scale = 1.0;
+    for n in [101usize, 201, 401] {
+        let pg = ProfileGrid::new(&scene, n);
+        let chem = Chemistry::new(pg.grid, scene.schemes, 1);
+        let limit = match chem.substeps(1.0, &["c1"], &pg.inputs(), false) {
+            Err(e) => e.max_dt,
+            Ok(_) => f64::INFINITY,
+        };
+        let sub = (scene_dt / limit).ceil().max(1.0);
+        let ns = step_cost(&pg, scene.schemes, scene_dt / sub);
+        if n == 101 {
+            // The engine adds the JIT kernels and the guard to the same step on this grid.
+            engine_scale = engine_ns / ns;
+        }
+        let adi = Schemes {
+            diffusion: DiffusionScheme::Adi,
+            ..scene.schemes
+        };
+        let ns_adi = step_cost(&pg, adi, adi_dt);
+        let per_step = 1e-9 * (n * n) as f64 * scene.run_species as f64;
+        let seconds = ns * per_step * scene.run_steps as f64 * sub;
+        let seconds_adi = ns_adi * per_step * (10.0 / adi_dt).ceil();
+        writeln!(
+            md,
+            "| {n} | {:.3} | {limit:.2e} | {sub} | {ns:.1} | {seconds:.0} | {:.0} | {ns_adi:.0} \
+             | {seconds_adi:.1} |",
+            pg.grid.dx,
+            seconds * engine_scale
+        )
+        .unwrap();
+    }
+    writeln!(
+        md,
+        "\nns per node-step: c1 alone, its kinetics as Rust, one thread. The scene's chemistry: \
+         that times nodes x {} species x {} steps x sub-steps (explicit), scaled by the \
+         engine's measured {engine_ns:.1} ns over this kernel's on the 101 grid (JIT kinetics, \
+         guard, boundaries); ADI at the dt that keeps c1's time error at 1 % on the 101 grid, \
+         10 / dt steps. Scatter and gather, once per chemistry step, are not counted.",
+        scene.run_species, scene.run_steps
+    )
+    .unwrap();
+    md
+}
+
+// ---------------------------------------------------------------------------------------
 // 5. Mechanics: a single cell relaxing to a larger target area, error against dt
 
 fn relaxation(rows: &mut Vec<Row>) {
@@ -536,20 +1195,48 @@ struct Order {
     problem: &'static str,
     scheme: String,
     sweep: &'static str,
-    theory: f64,
+    /// The theory's order in the L2 and in the max norm, where one applies.
+    theory: (Option<f64>, Option<f64>),
     l2: f64,
     max: f64,
 }
 
-fn theory(problem: &str, scheme: &str, sweep: &str) -> f64 {
+impl Order {
+    /// "yes" if each norm with a theory is within 0.2 of it, "–" where none applies.
+    fn verdict(&self) -> &'static str {
+        let checks = [(self.theory.0, self.l2), (self.theory.1, self.max)];
+        if checks.iter().all(|c| c.0.is_none()) {
+            "–"
+        } else if checks
+            .iter()
+            .all(|&(t, m)| t.is_none_or(|t| (m - t).abs() <= 0.2))
+        {
+            "yes"
+        } else {
+            "**no**"
+        }
+    }
+}
+
+fn theory(problem: &str, scheme: &str, sweep: &str) -> (Option<f64>, Option<f64>) {
+    let both = |p: f64| (Some(p), Some(p));
     match (problem, sweep) {
-        (_, "space") if scheme == "upwind" => 1.0,
-        (_, "space") => 2.0,
-        ("gaussian_2d", "time") if scheme == "adi" => 2.0,
+        // Piecewise-constant coefficients on a staircase of nodes (cell outlines cut the grid
+        // anywhere): no single order applies; measured, not tested.
+        ("default_profile", "space") => (None, None),
+        // The implicit schemes at dt up to 0.2: the founder's source is a spike on a few nodes
+        // whose stiff modes their splitting errors act on; not in the asymptotic range.
+        ("default_profile", "time") if scheme != "explicit" => (None, None),
+        (_, "space") if scheme == "upwind" => both(1.0),
+        // At the bump's peak (a smooth extremum) the limiters clip the slope to zero: the L2
+        // norm keeps order 2, the max norm has no sharp theory value there.
+        ("advection", "space") if scheme == "van_leer" || scheme == "minmod" => (Some(2.0), None),
+        (_, "space") => both(2.0),
+        ("gaussian_2d", "time") if scheme == "adi" => both(2.0),
         // A uniform decay rate commutes with diffusion: the exact exponential update adds no
         // splitting error, so ADI keeps its second order.
-        ("decay_mode", "time") if scheme == "adi+exp" => 2.0,
-        _ => 1.0,
+        ("decay_mode", "time") if scheme == "adi+exp" => both(2.0),
+        _ => both(1.0),
     }
 }
 
@@ -852,6 +1539,15 @@ fn scene_tables(runs: &[SceneRun], end: f64) -> (String, String) {
 
 // ---------------------------------------------------------------------------------------
 
+fn theory_text(t: (Option<f64>, Option<f64>)) -> String {
+    let v = |x: Option<f64>| x.map_or("–".to_string(), |p| p.to_string());
+    if t.0 == t.1 {
+        v(t.0)
+    } else {
+        format!("{}, {}", v(t.0), v(t.1))
+    }
+}
+
 fn tables(rows: &[Row], orders: &[Order]) -> String {
     let mut md = String::new();
     writeln!(
@@ -861,7 +1557,7 @@ fn tables(rows: &[Row], orders: &[Order]) -> String {
     .unwrap();
     writeln!(
         md,
-        "| problem | scheme | in | reference | theory | L2 order | max order | within 0.2 |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+        "| problem | scheme | in | reference | theory L2, max | L2 order | max order | within 0.2 |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
     )
     .unwrap();
     for o in orders {
@@ -876,14 +1572,10 @@ fn tables(rows: &[Row], orders: &[Order]) -> String {
             o.scheme,
             if o.sweep == "space" { "dx" } else { "dt" },
             reference,
-            o.theory,
+            theory_text(o.theory),
             o.l2,
             o.max,
-            if (o.l2 - o.theory).abs() <= 0.2 {
-                "yes"
-            } else {
-                "**no**"
-            }
+            o.verdict()
         )
         .unwrap();
     }
@@ -926,6 +1618,7 @@ fn main() -> Res<()> {
     let mut out = PathBuf::from("docs/accuracy");
     let mut scene = false;
     let mut end = 10.0;
+    let mut only: Option<Vec<String>> = None;
     let mut k = 0;
     while k < args.len() {
         match args[k].as_str() {
@@ -938,9 +1631,14 @@ fn main() -> Res<()> {
                 k += 1;
                 end = args[k].parse()?;
             }
+            // A subset of the problems (comma-separated), for working on one of them.
+            "--only" => {
+                k += 1;
+                only = Some(args[k].split(',').map(String::from).collect());
+            }
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: accuracy [-o DIR] [--default-scene [--end T]]"
+                    "unknown argument `{other}`; usage: accuracy [-o DIR] [--only P1,P2] [--default-scene [--end T]]"
                 )
                 .into());
             }
@@ -961,14 +1659,37 @@ fn main() -> Res<()> {
         ("gradient_1d", gradient_1d as fn(&mut Vec<Row>)),
         ("gaussian_2d", gaussian_2d),
         ("advection", advection),
+        ("advection_front", advection_front),
         ("decay_mode", decay_mode),
         ("cell_relaxation", relaxation),
     ] {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|p| p == name)) {
+            continue;
+        }
         let t = Instant::now();
         f(&mut rows);
         eprintln!("{name}: {:.1} s", t.elapsed().as_secs_f64());
     }
+    let selected = |name: &str| only.as_ref().is_none_or(|o| o.iter().any(|p| p == name));
+    if selected("default_profile") {
+        let t = Instant::now();
+        let md = default_profile(&mut rows);
+        std::fs::write(out.join("default_profile.md"), md)?;
+        eprintln!("default_profile: {:.1} s", t.elapsed().as_secs_f64());
+    }
     let orders = fit_orders(&rows);
+    for o in &orders {
+        eprintln!(
+            "{} {} {}: theory {}, L2 {:.3}, max {:.3}: {}",
+            o.problem,
+            o.scheme,
+            o.sweep,
+            theory_text(o.theory),
+            o.l2,
+            o.max,
+            o.verdict()
+        );
+    }
 
     let mut csv =
         String::from("problem,scheme,sweep,reference,nx,ny,dx,dt,steps,err_l2,err_max,wall_s\n");
@@ -991,12 +1712,19 @@ fn main() -> Res<()> {
         )?;
     }
     std::fs::write(out.join("results.csv"), csv)?;
-    let mut ocsv = String::from("problem,scheme,sweep,theory,order_l2,order_max\n");
+    let mut ocsv = String::from("problem,scheme,sweep,theory_l2,theory_max,order_l2,order_max\n");
+    let num = |x: Option<f64>| x.map_or(String::new(), |p| p.to_string());
     for o in &orders {
         writeln!(
             ocsv,
-            "{},{},{},{},{:.4},{:.4}",
-            o.problem, o.scheme, o.sweep, o.theory, o.l2, o.max
+            "{},{},{},{},{},{:.4},{:.4}",
+            o.problem,
+            o.scheme,
+            o.sweep,
+            num(o.theory.0),
+            num(o.theory.1),
+            o.l2,
+            o.max
         )?;
     }
     std::fs::write(out.join("orders.csv"), ocsv)?;
@@ -1006,12 +1734,23 @@ fn main() -> Res<()> {
         ("gradient_1d", "1D steady gradient (D = 32, k = 1)"),
         ("gaussian_2d", "2D anisotropic Gaussian"),
         ("advection", "Advection of a bump"),
+        ("advection_front", "Advection of a smooth front"),
         ("decay_mode", "Decaying mode (D = 32, k = 1)"),
     ] {
+        if !rows.iter().any(|r| r.problem == problem) {
+            continue;
+        }
         cost_plot(&out, problem, title, &rows)?;
         order_plot(&out, problem, title, &rows, &orders)?;
     }
-    order_plot(&out, "cell_relaxation", "Cell relaxation", &rows, &orders)?;
+    for (problem, title) in [
+        ("cell_relaxation", "Cell relaxation"),
+        ("default_profile", "Default scene's c1, frozen tissue"),
+    ] {
+        if rows.iter().any(|r| r.problem == problem) {
+            order_plot(&out, problem, title, &rows, &orders)?;
+        }
+    }
     eprintln!(
         "quick study: {:.1} s; wrote {}",
         clock.elapsed().as_secs_f64(),
