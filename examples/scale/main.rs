@@ -5,6 +5,7 @@
 //!
 //! Each measurement runs in its own process (`--one ROWS COLS NODES STEPS THREADS`), so that
 //! its peak resident memory is its own. Writes `scaling.csv`, `scaling.md` and `scaling.png`.
+//! `--replot` redraws the table and the plot from an existing `scaling.csv`.
 
 mod model;
 
@@ -203,7 +204,7 @@ fn plot(path: &Path, rows: &[Measured]) -> Res<()> {
             .y_label_area_size(60)
             .build_cartesian_2d(
                 (500f64..200_000f64).log_scale(),
-                (1f64..2000f64).log_scale(),
+                (0.2f64..2000f64).log_scale(),
             )?;
         chart.configure_mesh().x_desc("cells").y_desc("ns").draw()?;
         let series: [(&str, usize, RGBColor); 4] = [
@@ -239,12 +240,49 @@ fn plot(path: &Path, rows: &[Measured]) -> Res<()> {
             .configure_series_labels()
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::LowerRight)
             .draw()?;
         root.present()?;
     }
     polymorph::io::render::write_png(path, &rgb, w, h)?;
     Ok(())
+}
+
+/// The rows of a `scaling.csv` written by this program.
+fn read_csv(path: &Path) -> Res<Vec<Measured>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut rows = Vec::new();
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|x| x.parse())
+            .collect::<Result<_, _>>()?;
+        let (ns, nm) = (STAGES.len(), MECHANICS.len());
+        if v.len() != 9 + ns + nm + 1 {
+            return Err(format!(
+                "{}: a row of {} values, not {}",
+                path.display(),
+                v.len(),
+                10 + ns + nm
+            )
+            .into());
+        }
+        rows.push(Measured {
+            cells: v[0] as usize,
+            vertices: v[1] as usize,
+            nodes: v[2] as usize,
+            inside_nodes: v[3],
+            species: v[4] as usize,
+            threads: v[5] as usize,
+            steps: v[6] as usize,
+            setup_s: v[7],
+            wall_s: v[8],
+            stage_s: v[9..9 + ns].to_vec(),
+            mechanics_s: v[9 + ns..9 + ns + nm].to_vec(),
+            peak_rss_mb: v[9 + ns + nm],
+        });
+    }
+    Ok(rows)
 }
 
 fn main() -> Res<()> {
@@ -265,14 +303,16 @@ fn main() -> Res<()> {
     }
     let mut out = PathBuf::from("docs/performance");
     let mut largest = SHEETS.len();
+    let mut replot = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "-o" => out = it.next().ok_or("-o needs a folder")?.into(),
             "--up-to-10k" => largest = 2,
+            "--replot" => replot = true,
             other => {
                 return Err(format!(
-                    "unknown argument `{other}`; usage: scale [-o DIR] [--up-to-10k]"
+                    "unknown argument `{other}`; usage: scale [-o DIR] [--up-to-10k] [--replot]"
                 )
                 .into());
             }
@@ -281,6 +321,13 @@ fn main() -> Res<()> {
     std::fs::create_dir_all(&out)?;
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| "the bundled font does not load")?;
+    if replot {
+        // The table and plot again from DIR/scaling.csv, without measuring.
+        let rows = read_csv(&out.join("scaling.csv"))?;
+        std::fs::write(out.join("scaling.md"), table(&rows))?;
+        plot(&out.join("scaling.png"), &rows)?;
+        return Ok(());
+    }
     let me = std::env::current_exe()?;
     let mut rows = Vec::new();
     for &(r, c, nodes, steps) in &SHEETS[..largest] {
