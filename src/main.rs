@@ -62,6 +62,20 @@ enum Command {
     Collect(CollectArgs),
 }
 
+/// What `run` and `sweep` may change about a model's run besides its params.
+#[derive(clap::Args)]
+struct Overrides {
+    /// End time instead of the model's.
+    #[arg(long)]
+    end: Option<f64>,
+    /// Number of frames instead of the model's.
+    #[arg(long)]
+    frames: Option<u64>,
+    /// Use the reference interpreter instead of compiling the kernels.
+    #[arg(long)]
+    no_jit: bool,
+}
+
 #[derive(clap::Args)]
 struct SweepArgs {
     /// The model file (.pm); not with --resume.
@@ -90,15 +104,8 @@ struct SweepArgs {
     /// Fix a param for every run: --set NAME=VALUE (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     set: Vec<(String, f64)>,
-    /// End time instead of the model's.
-    #[arg(long)]
-    end: Option<f64>,
-    /// Number of frames instead of the model's.
-    #[arg(long)]
-    frames: Option<u64>,
-    /// Use the reference interpreter instead of compiling the kernels.
-    #[arg(long)]
-    no_jit: bool,
+    #[command(flatten)]
+    overrides: Overrides,
     /// Start over in a folder that holds an earlier sweep (deletes what the sweep wrote).
     #[arg(long)]
     force: bool,
@@ -199,15 +206,8 @@ struct RunArgs {
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// End time instead of the model's.
-    #[arg(long)]
-    end: Option<f64>,
-    /// Number of frames instead of the model's.
-    #[arg(long)]
-    frames: Option<u64>,
-    /// Use the reference interpreter instead of compiling the kernels.
-    #[arg(long)]
-    no_jit: bool,
+    #[command(flatten)]
+    overrides: Overrides,
     /// Start over in a folder that holds an earlier run.
     #[arg(long)]
     force: bool,
@@ -536,9 +536,9 @@ fn run_in_pool(args: RunArgs) -> i32 {
                 &model,
                 &args.set,
                 args.seed,
-                args.end,
-                args.frames,
-                !args.no_jit,
+                args.overrides.end,
+                args.overrides.frames,
+                !args.overrides.no_jit,
             ) {
                 Ok(r) => r,
                 Err(c) => return c,
@@ -952,9 +952,9 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
                 set: args.set.clone(),
                 replicates: args.replicates,
                 seed: args.seed,
-                end: args.end,
-                frames: args.frames,
-                jit: !args.no_jit,
+                end: args.overrides.end,
+                frames: args.overrides.frames,
+                jit: !args.overrides.no_jit,
                 threads_per_run: args.threads_per_run.unwrap_or(1),
             };
             let path = std::path::absolute(&model).unwrap_or(model.clone());
