@@ -1,8 +1,9 @@
 //! Contact between cells and self-contact (physics.md section 3): a cell list of uniform boxes
 //! rebuilt every step (broad phase), then the point-edge traction-separation law (narrow
-//! phase). Each vertex `r0` gathers its own contact accelerations; the reactions on the edge
-//! ends `r1`, `r2` are recorded per fixed block of vertices and applied block by block, so the
-//! sums are race-free and in an order that does not depend on the number of threads.
+//! phase). The vertices `r0` are taken in box order (those of one box share their candidates
+//! and the caches), in fixed blocks; each gathers its own contact acceleration, and the
+//! reactions on the edge ends `r1`, `r2` are recorded per block and applied block by block, so
+//! the sums are race-free and in an order that does not depend on the number of threads.
 //!
 //! Layout for speed: the cell list keeps, in box order, a copy of every vertex's position, of
 //! the two edge vectors at it and of its neighbours along its cell, so that scanning a 3 x 3
@@ -11,8 +12,9 @@
 //! they can be applied chunk by chunk in parallel. None of this changes a result: every vertex
 //! sees its candidates in the same order (box by box, increasing index within a box), every
 //! quantity is computed by the same operations in the same order (vector lanes do exactly the
-//! scalar arithmetic, without fused multiply-adds), and every vertex receives its reactions in
-//! block order, then in the order they arose, whatever the number of threads.
+//! scalar arithmetic, without fused multiply-adds), and every vertex receives its own
+//! acceleration, then its reactions in block order, then in the order they arose, whatever the
+//! number of threads.
 
 use super::params::{CellInputs, MechParams};
 use super::tissue::Tissue;
