@@ -556,3 +556,156 @@ fn every_contact_path_gives_the_same_bits() {
     }
     eprintln!("paths compared: {available:?}");
 }
+
+/// Whether r0 (vertex `v0`) is more than `h` away along its polygon from the edge (v1, v2),
+/// both ways round (physics.md section 3, self-contact), walked vertex by vertex.
+fn far_along_polygon(t: &Tissue, v0: usize, v1: usize, v2: usize, h: f64) -> bool {
+    let r = t.range(t.offsets.partition_point(|&o| o <= v0) - 1);
+    let len = r.len();
+    let at = |k: usize| r.start + k % len;
+    let step = |a: usize, b: usize| (t.x[a] - t.x[b]).hypot(t.y[a] - t.y[b]);
+    let k0 = v0 - r.start;
+    [1, len - 1].iter().all(|&dir| {
+        let (mut l, mut k) = (0.0, k0);
+        while l <= h && at(k) != v1 && at(k) != v2 {
+            l += step(at(k), at(k + dir));
+            k += dir;
+        }
+        l > h
+    })
+}
+
+/// The contact accelerations of physics.md section 3 from every pair of a vertex r0 and a
+/// vertex r1 of the tissue (no cell list), with the sum of the magnitudes of the terms each
+/// vertex receives (the scale of the rounding error of any summation order).
+fn contact_by_all_pairs(
+    t: &Tissue,
+    params: &MechParams,
+    inputs: &CellInputs,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
+    let n = t.vertex_count();
+    let (mut ax, mut ay, mut scale) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut owner = vec![0; n];
+    let (mut prev, mut next) = (vec![0; n], vec![0; n]);
+    for p in 0..t.cell_count() {
+        let r = t.range(p);
+        for v in r.clone() {
+            owner[v] = p;
+            prev[v] = if v == r.start { r.end - 1 } else { v - 1 };
+            next[v] = if v + 1 == r.end { r.start } else { v + 1 };
+        }
+    }
+    let (h, sh, ss, drmax) = (params.h, params.sh, params.ss, params.drmax());
+    let mut count = 0;
+    for v0 in 0..n {
+        let p0 = owner[v0];
+        for v1 in 0..n {
+            if v1 == v0 || v1 == prev[v0] || v1 == next[v0] {
+                continue;
+            }
+            let p1 = owner[v1];
+            let (wx, wy) = (t.x[v0] - t.x[v1], t.y[v0] - t.y[v1]);
+            let closest = |v2: usize| {
+                let (ex, ey) = (t.x[v2] - t.x[v1], t.y[v2] - t.y[v1]);
+                let xi = (wx * ex + wy * ey) / (ex * ex + ey * ey);
+                let xt = xi.clamp(0.0, 1.0);
+                let (dx, dy) = (wx - xt * ex, wy - xt * ey);
+                (v2, xi, xt, dx, dy, dx * dx + dy * dy)
+            };
+            let (a, b) = (closest(prev[v1]), closest(next[v1]));
+            let (v2, xi, xt, drx, dry, d2) = if b.5 < a.5 { b } else { a };
+            let d = d2.sqrt();
+            if xi > 1.0 || d >= drmax || (t.rigid[p0] && t.rigid[p1]) {
+                continue;
+            }
+            if p0 == p1 && params.lmin < h && !far_along_polygon(t, v0, v1, v2, h) {
+                continue;
+            }
+            let dvx = t.vx[v0] - t.vx[v1] - xt * (t.vx[v2] - t.vx[v1]);
+            let dvy = t.vy[v0] - t.vy[v1] - xt * (t.vy[v2] - t.vy[v1]);
+            let q = (drx * dvx + dry * dvy) / d2;
+            let mut f = -params.cc * q;
+            if d < h {
+                f += params.kr * (h / d - 1.0);
+            } else if p0 != p1 {
+                let kh = inputs.adhesion.get(p0, p1, &t.cell_type);
+                f += if d < h + sh {
+                    kh * (h / d - 1.0)
+                } else {
+                    kh * sh / ss * (1.0 - drmax / d)
+                };
+            }
+            let (mut fx, mut fy) = (f * drx, f * dry);
+            let (tx, ty) = (dvx - q * drx, dvy - q * dry);
+            let tv = tx.hypot(ty);
+            if p0 != p1 && tv > 0.0 {
+                let mu = inputs.friction.get(p0, p1, &t.cell_type);
+                fx -= mu * f.abs() * d * tx / tv;
+                fy -= mu * f.abs() * d * ty / tv;
+            }
+            for (v, w) in [(v0, 1.0), (v1, xt - 1.0), (v2, -xt)] {
+                ax[v] += w * fx;
+                ay[v] += w * fy;
+                scale[v] += (w * fx).abs() + (w * fy).abs();
+            }
+            count += 1;
+        }
+    }
+    (ax, ay, scale, count)
+}
+
+#[test]
+fn contact_matches_the_sum_over_all_pairs() {
+    // As in `every_contact_path_gives_the_same_bits`: plain; friction, self-contact and a
+    // rigid cell; and adhesion by cell type.
+    let mut self_params = MechParams::default();
+    self_params.lmin = 0.005;
+    let mut t2 = jittered_sheet(9, 11, 0.006);
+    t2.rigid[40] = true;
+    t2.rigid[41] = true;
+    let mut with_friction = no_growth();
+    with_friction.friction = PairField::Uniform(0.3);
+    let mut t3 = jittered_sheet(10, 8, 0.008);
+    for p in 0..t3.cell_count() {
+        t3.cell_type[p] = (p % 3) as u32;
+    }
+    let table = [1e6, 2e5, 0.0, 2e5, 5e6, 1e5, 0.0, 1e5, 3e6];
+    let mut by_type = no_growth();
+    by_type.adhesion = PairField::ByType {
+        table: &table,
+        types: 3,
+    };
+    let cases = [
+        (
+            jittered_sheet(12, 15, 0.006),
+            MechParams::default(),
+            no_growth(),
+        ),
+        (t2, self_params, with_friction),
+        (t3, MechParams::default(), by_type),
+    ];
+    for (case, (t, params, inputs)) in cases.iter().enumerate() {
+        let (ax, ay, scale, count) = contact_by_all_pairs(t, params, inputs);
+        let got = contact_along(t, params, inputs, contact::Path::best());
+        let n = t.vertex_count();
+        assert!(
+            count > n,
+            "case {case}: only {count} contacts for {n} vertices"
+        );
+        assert_eq!(got.2, count, "case {case}: interaction count");
+        for v in 0..n {
+            // `contact_along` starts from these accelerations.
+            let (x0, y0) = ((v % 7) as f64 * 0.25, (v % 5) as f64 * -0.5);
+            let (gx, gy) = (f64::from_bits(got.0[v]) - x0, f64::from_bits(got.1[v]) - y0);
+            let tol = 1e-12 * (scale[v] + x0.abs() + y0.abs()) + 1e-300;
+            assert!(
+                (gx - ax[v]).abs() <= tol && (gy - ay[v]).abs() <= tol,
+                "case {case}, vertex {v}: ({gx}, {gy}) by the cell list, ({}, {}) by all pairs \
+                 (scale {})",
+                ax[v],
+                ay[v],
+                scale[v]
+            );
+        }
+    }
+}
