@@ -314,6 +314,35 @@ fn edge_closest(wx: f64, wy: f64, ex: f64, ey: f64, inv_ee: f64) -> (f64, f64, f
 /// One reaction: the target vertex and its acceleration.
 type Reaction = (u32, f64, f64);
 
+/// The candidates of the vertices of one box: the places of the 3 x 3 boxes around it, copied
+/// into one run in the order of the places, so that each vertex of the box scans them in whole
+/// groups, with no branch but the loop's. Each lane has room for `PAD` entries past the run
+/// (the vector copies and scans may touch them; the scans mask them off).
+#[derive(Debug, Default, Clone)]
+struct Candidates {
+    /// The geometry lanes of each candidate (see [`lane`]).
+    lanes: [Vec<f64>; lane::COUNT],
+    /// The vertex at each candidate.
+    vertex: Vec<u32>,
+    /// The place of each candidate in box order.
+    place: Vec<u64>,
+    len: usize,
+}
+
+impl Candidates {
+    /// Makes room for a run of `n` candidates.
+    fn reserve(&mut self, n: usize) {
+        let n = n + 2 * PAD;
+        if self.place.len() < n {
+            self.place.resize(n, 0);
+            self.vertex.resize(n, 0);
+            for l in &mut self.lanes {
+                l.resize(n, 0.0);
+            }
+        }
+    }
+}
+
 /// A vertex r0's contacts found by the narrow phase, one lane per quantity: for contact `j`,
 /// the place in box order of the vertex r1, whether its edge to the next vertex (not the one
 /// to the previous vertex) is the closer, the clamped position xt along that edge, the vector
@@ -346,8 +375,8 @@ impl Hits {
 struct BlockScratch {
     /// Per target chunk: the reactions in the order they arose.
     buckets: Vec<Vec<Reaction>>,
-    /// The sorted places of the current r0's candidates (scalar path).
-    near: Vec<u32>,
+    /// The candidates of the current box.
+    cand: Candidates,
     /// The current r0's contacts, in scan order.
     hits: Hits,
 }
@@ -504,7 +533,7 @@ pub fn contact_forces_with(
                 // SAFETY: the processor has AVX-512F (asserted above).
                 #[cfg(target_arch = "x86_64")]
                 Path::Avx512 => unsafe { simd512::block(&scene, first, bax, bay, sc) },
-                _ => block(&scene, first, bax, bay, sc, scalar_hits),
+                _ => block(&scene, first, bax, bay, sc, scalar_gather, scalar_hits),
             }
         })
         .sum();
@@ -537,53 +566,61 @@ pub fn contact_forces_with(
 /// place's vertex r0's own contact acceleration to `bax`, `bay` and records the reactions in
 /// `sc`. Returns the number of interactions.
 ///
-/// `find(scene, r0, excl, cols, near, hits)` finds r0's contacts among the places `cols`
-/// (three ranges, in order) other than the vertices `excl` (r0 and its neighbours), writes them
-/// to `hits` (which has room for every place and `PAD` more) and returns how many; `near` is
-/// scratch.
+/// `gather(scene, cols, cand)` copies the places `cols` (three ranges, in order) into `cand`;
+/// `find(scene, r0, excl, cand, hits)` finds r0's contacts among `cand` other than the
+/// vertices `excl` (r0 and its neighbours), writes them to `hits` (which has room for every
+/// candidate and `PAD` more) and returns how many.
 #[inline(always)]
-fn block<F>(
-    sc_: &Scene,
+fn block<G, F>(
+    s: &Scene,
     first: usize,
     bax: &mut [f64],
     bay: &mut [f64],
     sc: &mut BlockScratch,
+    gather: G,
     find: F,
 ) -> usize
 where
-    F: Fn(&Scene, (f64, f64), [u32; 3], [(usize, usize); 3], &mut Vec<u32>, &mut Hits) -> usize,
+    G: Fn(&Scene, [(usize, usize); 3], &mut Candidates),
+    F: Fn(&Scene, (f64, f64), [u32; 3], &Candidates, &mut Hits) -> usize,
 {
-    let s = sc_;
     let t = s.t;
     let (vx, vy) = (&t.vx[..], &t.vy[..]);
     let BlockScratch {
         buckets,
-        near,
+        cand,
         hits,
     } = sc;
     buckets.resize_with(s.chunks, Vec::new);
     for b in buckets.iter_mut() {
         b.clear();
     }
+    if bax.is_empty() {
+        return 0;
+    }
     let mut count = 0;
     let (lx, ly) = (s.lanes[lane::X], s.lanes[lane::Y]);
+    // The box of the current place (places are in box order; boxes may be empty).
+    let mut b = s.box_of[s.sorted[first] as usize] as usize;
     let mut last_box = usize::MAX;
-    let mut cols = [(0, 0); 3];
     for (k, (a_x, a_y)) in bax.iter_mut().zip(bay.iter_mut()).enumerate() {
         let place = first + k;
+        while s.start[b + 1] as usize <= place {
+            b += 1;
+        }
         let [v0, va, vb, p0] = s.ids[place];
         let (v0, p0) = (v0 as usize, p0 as usize);
         let (x0, y0) = (lx[place], ly[place]);
         let excl = [v0 as u32, va, vb];
-        let b = s.box_of[v0] as usize;
         if b != last_box {
             let column = |c: usize| (s.start[c - 1] as usize, s.start[c + 2] as usize);
-            cols = [column(b - s.ny), column(b), column(b + s.ny)];
-            let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
-            hits.reserve(places + PAD);
+            let cols = [column(b - s.ny), column(b), column(b + s.ny)];
+            cand.reserve(cols.iter().map(|(lo, hi)| hi - lo).sum());
+            gather(s, cols, cand);
+            hits.reserve(cand.len + PAD);
             last_box = b;
         }
-        let nh = find(s, (x0, y0), excl, cols, near, hits);
+        let nh = find(s, (x0, y0), excl, cand, hits);
         // The contact law.
         let (mut gx, mut gy) = (0.0, 0.0);
         let lanes = hits.place[..nh].iter().zip(&hits.pick_b[..nh]);
@@ -638,47 +675,45 @@ where
     count
 }
 
-/// `find` for [`block`] in two passes of simple loops with few unpredictable branches: the broad
-/// phase keeps (without branching) the places within reach, the narrow phase keeps (without
-/// branching) those in contact.
+/// `gather` for [`block`], element by element.
+fn scalar_gather(s: &Scene, cols: [(usize, usize); 3], c: &mut Candidates) {
+    let mut m = 0;
+    for (lo, hi) in cols {
+        let len = hi - lo;
+        for (to, from) in c.lanes.iter_mut().zip(&s.lanes) {
+            to[m..m + len].copy_from_slice(&from[lo..hi]);
+        }
+        c.vertex[m..m + len].copy_from_slice(&s.sorted[lo..hi]);
+        for (to, p) in c.place[m..m + len].iter_mut().zip(lo..hi) {
+            *to = p as u64;
+        }
+        m += len;
+    }
+    c.len = m;
+}
+
+/// `find` for [`block`], one candidate at a time: the broad phase keeps the candidates within
+/// reach, the narrow phase those in contact.
 fn scalar_hits(
     s: &Scene,
     r0: (f64, f64),
     excl: [u32; 3],
-    cols: [(usize, usize); 3],
-    near: &mut Vec<u32>,
+    c: &Candidates,
     hits: &mut Hits,
 ) -> usize {
-    let (sx, sy) = (s.lanes[lane::X], s.lanes[lane::Y]);
-    let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
-    if near.len() < places {
-        near.resize(places, 0);
-    }
-    let mut m = 0;
-    for (lo, hi) in cols {
-        let near = &mut near[m..m + (hi - lo)];
-        let mut k = 0;
-        let (xs, ys, vs) = (&sx[lo..hi], &sy[lo..hi], &s.sorted[lo..hi]);
-        for (p, ((&px, &py), &v)) in (lo..hi).zip(xs.iter().zip(ys).zip(vs)) {
-            let (wx, wy) = (r0.0 - px, r0.1 - py);
-            let keep =
-                !(wx * wx + wy * wy > s.reach2) & (v != excl[0]) & (v != excl[1]) & (v != excl[2]);
-            // `k` counts the kept places before `p`, so `k <= p - lo < near.len()`.
-            near[k] = p as u32;
-            k += keep as usize;
-        }
-        m += k;
-    }
-    let l = &s.lanes;
+    let l = &c.lanes;
     let mut nh = 0;
-    for &p in &near[..m] {
-        let p = p as usize;
-        let (wx, wy) = (r0.0 - sx[p], r0.1 - sy[p]);
-        let ea = edge_closest(wx, wy, l[lane::EAX][p], l[lane::EAY][p], l[lane::EAA][p]);
-        let eb = edge_closest(wx, wy, l[lane::EBX][p], l[lane::EBY][p], l[lane::EBB][p]);
+    for i in 0..c.len {
+        let (wx, wy) = (r0.0 - l[lane::X][i], r0.1 - l[lane::Y][i]);
+        let v = c.vertex[i];
+        if wx * wx + wy * wy > s.reach2 || excl.contains(&v) {
+            continue;
+        }
+        let ea = edge_closest(wx, wy, l[lane::EAX][i], l[lane::EAY][i], l[lane::EAA][i]);
+        let eb = edge_closest(wx, wy, l[lane::EBX][i], l[lane::EBY][i], l[lane::EBB][i]);
         let pick_b = ea.4 > eb.4;
         let (xi, xt, drx, dry, d2) = if pick_b { eb } else { ea };
-        hits.place[nh] = p as u64;
+        hits.place[nh] = c.place[i];
         hits.pick_b[nh] = pick_b as u64;
         hits.xt[nh] = xt;
         hits.drx[nh] = drx;
@@ -689,14 +724,13 @@ fn scalar_hits(
     nh
 }
 
-/// The contact loop with AVX2: the broad and the narrow phase in one pass over the places,
-/// four at a time.
+/// The contact loop with AVX2: the candidates copied and scanned four at a time.
 #[cfg(target_arch = "x86_64")]
 mod simd {
-    use super::{BlockScratch, Hits, PAD, Scene, lane};
+    use super::{BlockScratch, Candidates, Hits, PAD, Scene, lane};
     use std::arch::x86_64::*;
 
-    /// [`super::block`] with [`hits`].
+    /// [`super::block`] with [`gather_avx2`] and [`hits_avx2`].
     ///
     /// # Safety
     /// The processor must have AVX2.
@@ -708,10 +742,145 @@ mod simd {
         bay: &mut [f64],
         sc: &mut BlockScratch,
     ) -> usize {
-        // The closure inherits AVX2 from this function.
-        super::block(s, first, bax, bay, sc, |s, r0, excl, cols, _, hits| {
-            hits_avx2(s, r0, excl, cols, hits)
-        })
+        // The closures inherit AVX2 from this function.
+        super::block(
+            s,
+            first,
+            bax,
+            bay,
+            sc,
+            |s, cols, c| gather_avx2(s, cols, c),
+            |s, r0, excl, c, hits| hits_avx2(s, r0, excl, c, hits),
+        )
+    }
+
+    /// `gather` for [`super::block`], four places at a time (the copies of a range's last
+    /// group run past its end, onto entries that the next range or the scan's mask discards).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn gather_avx2(s: &Scene, cols: [(usize, usize); 3], c: &mut Candidates) {
+        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+        assert!(c.place.len() >= places + PAD && c.lanes.iter().all(|l| l.len() >= places + PAD));
+        let offsets = _mm256_set_epi64x(3, 2, 1, 0);
+        let mut m = 0;
+        for (lo, hi) in cols {
+            // The places end at most at the vertex count n, and the lanes and `sorted` have
+            // n + PAD entries (asserted in `contact_forces`): the reads stay in bounds.
+            debug_assert!(
+                s.lanes.iter().all(|l| hi + PAD <= l.len()) && hi + PAD <= s.sorted.len()
+            );
+            let mut p = lo;
+            while p < hi {
+                let at = m + (p - lo);
+                // SAFETY: p + 4 <= hi + PAD for the reads (see above); at + 4 <= places + PAD
+                // for the writes (asserted above).
+                unsafe {
+                    for (to, from) in c.lanes.iter_mut().zip(&s.lanes) {
+                        let v = _mm256_loadu_pd(from.as_ptr().add(p));
+                        _mm256_storeu_pd(to.as_mut_ptr().add(at), v);
+                    }
+                    let vs = _mm_loadu_si128(s.sorted.as_ptr().add(p).cast());
+                    _mm_storeu_si128(c.vertex.as_mut_ptr().add(at).cast(), vs);
+                    let ps = _mm256_add_epi64(_mm256_set1_epi64x(p as i64), offsets);
+                    _mm256_storeu_si256(c.place.as_mut_ptr().add(at).cast(), ps);
+                }
+                p += 4;
+            }
+            m += hi - lo;
+        }
+        c.len = m;
+    }
+
+    /// `find` for [`super::block`], with the same arithmetic as [`super::scalar_hits`] four lanes at
+    /// a time (lanes beyond the run are computed on the spare entries and masked off).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn hits_avx2(
+        s: &Scene,
+        r0: (f64, f64),
+        excl: [u32; 3],
+        c: &Candidates,
+        hits: &mut Hits,
+    ) -> usize {
+        let l = &c.lanes;
+        assert!(hits.place.len() >= c.len + PAD);
+        assert!(c.place.len() >= c.len + PAD && l.iter().all(|l| l.len() >= c.len + PAD));
+        let (x0, y0) = (_mm256_set1_pd(r0.0), _mm256_set1_pd(r0.1));
+        let (reach2, drmax2) = (_mm256_set1_pd(s.reach2), _mm256_set1_pd(s.drmax2));
+        let (zero, one) = (_mm256_setzero_pd(), _mm256_set1_pd(1.0));
+        let ex = excl.map(|e| _mm_set1_epi32(e as i32));
+        let mut nh = 0;
+        let mut i = 0;
+        while i < c.len {
+            // SAFETY: i + 4 <= c.len + PAD <= every lane's length (asserted above).
+            let load = |k: usize| unsafe { _mm256_loadu_pd(l[k].as_ptr().add(i)) };
+            let wx = _mm256_sub_pd(x0, load(lane::X));
+            let wy = _mm256_sub_pd(y0, load(lane::Y));
+            let dr2 = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
+            let far = _mm256_cmp_pd::<_CMP_GT_OQ>(dr2, reach2);
+            // SAFETY: as for the lanes.
+            let vs = unsafe { _mm_loadu_si128(c.vertex.as_ptr().add(i).cast()) };
+            let same = |e| _mm_cmpeq_epi32(vs, e);
+            let excluded = _mm_or_si128(_mm_or_si128(same(ex[0]), same(ex[1])), same(ex[2]));
+            // Widened to 64-bit lanes (all ones stay all ones).
+            let excluded = _mm256_cvtepi32_epi64(excluded);
+            let far = _mm256_or_pd(far, _mm256_castsi256_pd(excluded));
+            let rem = c.len - i;
+            let valid = if rem >= 4 { 15 } else { (1 << rem) - 1 };
+            // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
+            let edge = |ekx: usize, eky: usize, ekk: usize| {
+                let (ex, ey) = (load(ekx), load(eky));
+                let dot = _mm256_add_pd(_mm256_mul_pd(wx, ex), _mm256_mul_pd(wy, ey));
+                let xi = _mm256_mul_pd(dot, load(ekk));
+                // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
+                // exactly f64::clamp.
+                let xt = _mm256_min_pd(one, _mm256_max_pd(zero, xi));
+                let dx = _mm256_sub_pd(wx, _mm256_mul_pd(xt, ex));
+                let dy = _mm256_sub_pd(wy, _mm256_mul_pd(xt, ey));
+                let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+                (xi, xt, dx, dy, d2)
+            };
+            let a = edge(lane::EAX, lane::EAY, lane::EAA);
+            let b = edge(lane::EBX, lane::EBY, lane::EBB);
+            let pick_b = _mm256_cmp_pd::<_CMP_GT_OQ>(a.4, b.4);
+            let xi = _mm256_blendv_pd(a.0, b.0, pick_b);
+            let xt = _mm256_blendv_pd(a.1, b.1, pick_b);
+            let dx = _mm256_blendv_pd(a.2, b.2, pick_b);
+            let dy = _mm256_blendv_pd(a.3, b.3, pick_b);
+            let d2 = _mm256_blendv_pd(a.4, b.4, pick_b);
+            let miss = _mm256_or_pd(
+                _mm256_cmp_pd::<_CMP_GT_OQ>(xi, one),
+                _mm256_cmp_pd::<_CMP_GE_OQ>(d2, drmax2),
+            );
+            // SAFETY: as for the lanes.
+            let places = unsafe { _mm256_loadu_si256(c.place.as_ptr().add(i).cast()) };
+            let reject = _mm256_or_pd(far, miss);
+            let keep = !_mm256_movemask_pd(reject) as usize & valid;
+            // Compact the kept lanes to the front (each 64-bit lane is two 32-bit ones)
+            // and store all four at `nh`: nh + 4 <= c.len + PAD.
+            // SAFETY: `COMPACT` has 16 rows of 8 values.
+            let order = unsafe { _mm256_loadu_si256(COMPACT[keep].as_ptr().cast()) };
+            let pack_pd =
+                |v: __m256d| _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), order));
+            let pack_si = |v: __m256i| _mm256_permutevar8x32_epi32(v, order);
+            // SAFETY: every lane of `hits` has room for nh + 4 values (asserted above, and
+            // nh counts kept candidates only); the stores are unaligned.
+            unsafe {
+                let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
+                _mm256_storeu_pd(at(&mut hits.xt), pack_pd(xt));
+                _mm256_storeu_pd(at(&mut hits.drx), pack_pd(dx));
+                _mm256_storeu_pd(at(&mut hits.dry), pack_pd(dy));
+                _mm256_storeu_pd(at(&mut hits.d2), pack_pd(d2));
+                let place = hits.place.as_mut_ptr().add(nh).cast();
+                _mm256_storeu_si256(place, pack_si(places));
+                let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
+                _mm256_storeu_si256(pick, pack_si(_mm256_castpd_si256(pick_b)));
+            }
+            // The number of bits set in `keep`, four bits per value of `keep`.
+            nh += (0x4332_3221_3221_2110_u64 >> (4 * keep) & 15) as usize;
+            i += 4;
+        }
+        nh
     }
 
     /// Row `m`: the 32-bit lanes that move the 64-bit lanes set in `m` to the front, in order.
@@ -732,125 +901,16 @@ mod simd {
         }
         t
     };
-
-    /// `find` for [`super::block`], with the same arithmetic as [`super::scalar_hits`] four lanes at
-    /// a time (lanes beyond a range are computed on the spare entries and masked off).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn hits_avx2(
-        s: &Scene,
-        r0: (f64, f64),
-        excl: [u32; 3],
-        cols: [(usize, usize); 3],
-        hits: &mut Hits,
-    ) -> usize {
-        let l = &s.lanes;
-        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
-        assert!(hits.place.len() >= places + PAD);
-        // The places end at most at the vertex count n, and the lanes have n + PAD entries.
-        debug_assert!(
-            l.iter()
-                .chain([&s.lanes[0]])
-                .all(|lane| cols.iter().all(|&(_, hi)| hi + PAD <= lane.len()))
-                && cols.iter().all(|&(_, hi)| hi + PAD <= s.sorted.len())
-        );
-        let (x0, y0) = (_mm256_set1_pd(r0.0), _mm256_set1_pd(r0.1));
-        let (reach2, drmax2) = (_mm256_set1_pd(s.reach2), _mm256_set1_pd(s.drmax2));
-        let (zero, one) = (_mm256_setzero_pd(), _mm256_set1_pd(1.0));
-        let ex = excl.map(|e| _mm_set1_epi32(e as i32));
-        let offsets = _mm256_set_epi64x(3, 2, 1, 0);
-        let mut nh = 0;
-        for (lo, hi) in cols {
-            let mut p = lo;
-            while p < hi {
-                // SAFETY: p + 4 <= hi + PAD <= lane.len() for every lane: the places come from
-                // `start`, which ends at n (asserted in `contact_forces`) and does not decrease,
-                // and every lane has n + PAD entries (asserted there too).
-                let load = |k: usize| unsafe { _mm256_loadu_pd(l[k].as_ptr().add(p)) };
-                let wx = _mm256_sub_pd(x0, load(lane::X));
-                let wy = _mm256_sub_pd(y0, load(lane::Y));
-                let dr2 = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
-                let far = _mm256_cmp_pd::<_CMP_GT_OQ>(dr2, reach2);
-                // SAFETY: p + 4 <= hi + PAD <= sorted.len(), as for the lanes.
-                let vs = unsafe { _mm_loadu_si128(s.sorted.as_ptr().add(p).cast()) };
-                let same = |e| _mm_cmpeq_epi32(vs, e);
-                let excluded = _mm_or_si128(_mm_or_si128(same(ex[0]), same(ex[1])), same(ex[2]));
-                // Widened to 64-bit lanes (all ones stay all ones).
-                let excluded = _mm256_cvtepi32_epi64(excluded);
-                let far = _mm256_or_pd(far, _mm256_castsi256_pd(excluded));
-                let rem = hi - p;
-                let valid = if rem >= 4 { 15 } else { (1 << rem) - 1 };
-                if !_mm256_movemask_pd(far) as usize & valid == 0 {
-                    // No candidate within reach: the narrow phase would keep none.
-                    p += 4;
-                    continue;
-                }
-                // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
-                let edge = |ekx: usize, eky: usize, ekk: usize| {
-                    let (ex, ey) = (load(ekx), load(eky));
-                    let dot = _mm256_add_pd(_mm256_mul_pd(wx, ex), _mm256_mul_pd(wy, ey));
-                    let xi = _mm256_mul_pd(dot, load(ekk));
-                    // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
-                    // exactly f64::clamp.
-                    let xt = _mm256_min_pd(one, _mm256_max_pd(zero, xi));
-                    let dx = _mm256_sub_pd(wx, _mm256_mul_pd(xt, ex));
-                    let dy = _mm256_sub_pd(wy, _mm256_mul_pd(xt, ey));
-                    let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
-                    (xi, xt, dx, dy, d2)
-                };
-                let a = edge(lane::EAX, lane::EAY, lane::EAA);
-                let b = edge(lane::EBX, lane::EBY, lane::EBB);
-                let pick_b = _mm256_cmp_pd::<_CMP_GT_OQ>(a.4, b.4);
-                let xi = _mm256_blendv_pd(a.0, b.0, pick_b);
-                let xt = _mm256_blendv_pd(a.1, b.1, pick_b);
-                let dx = _mm256_blendv_pd(a.2, b.2, pick_b);
-                let dy = _mm256_blendv_pd(a.3, b.3, pick_b);
-                let d2 = _mm256_blendv_pd(a.4, b.4, pick_b);
-                let miss = _mm256_or_pd(
-                    _mm256_cmp_pd::<_CMP_GT_OQ>(xi, one),
-                    _mm256_cmp_pd::<_CMP_GE_OQ>(d2, drmax2),
-                );
-                let places = _mm256_add_epi64(_mm256_set1_epi64x(p as i64), offsets);
-                let reject = _mm256_or_pd(far, miss);
-                let keep = !_mm256_movemask_pd(reject) as usize & valid;
-                // Compact the kept lanes to the front (each 64-bit lane is two 32-bit ones)
-                // and store all four at `nh`: nh + 4 <= places + PAD.
-                // SAFETY: `COMPACT` has 16 rows of 8 values.
-                let order = unsafe { _mm256_loadu_si256(COMPACT[keep].as_ptr().cast()) };
-                let pack_pd = |v: __m256d| {
-                    _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), order))
-                };
-                let pack_si = |v: __m256i| _mm256_permutevar8x32_epi32(v, order);
-                // SAFETY: every lane of `hits` has room for nh + 4 values (asserted above, and
-                // nh counts kept places only); the stores are unaligned.
-                unsafe {
-                    let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
-                    _mm256_storeu_pd(at(&mut hits.xt), pack_pd(xt));
-                    _mm256_storeu_pd(at(&mut hits.drx), pack_pd(dx));
-                    _mm256_storeu_pd(at(&mut hits.dry), pack_pd(dy));
-                    _mm256_storeu_pd(at(&mut hits.d2), pack_pd(d2));
-                    let place = hits.place.as_mut_ptr().add(nh).cast();
-                    _mm256_storeu_si256(place, pack_si(places));
-                    let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
-                    _mm256_storeu_si256(pick, pack_si(_mm256_castpd_si256(pick_b)));
-                }
-                // The number of bits set in `keep`, four bits per value of `keep`.
-                nh += (0x4332_3221_3221_2110_u64 >> (4 * keep) & 15) as usize;
-                p += 4;
-            }
-        }
-        nh
-    }
 }
 
-/// The contact loop with AVX-512F: as [`simd`], eight places at a time, with masked loads and
-/// compressing stores.
+/// The contact loop with AVX-512F: as [`simd`], eight candidates at a time, with compressing
+/// stores.
 #[cfg(target_arch = "x86_64")]
 mod simd512 {
-    use super::{BlockScratch, Hits, PAD, Scene, lane};
+    use super::{BlockScratch, Candidates, Hits, PAD, Scene, lane};
     use std::arch::x86_64::*;
 
-    /// [`super::block`] with [`hits_avx512`].
+    /// [`super::block`] with [`gather_avx512`] and [`hits_avx512`].
     ///
     /// # Safety
     /// The processor must have AVX-512F.
@@ -862,111 +922,136 @@ mod simd512 {
         bay: &mut [f64],
         sc: &mut BlockScratch,
     ) -> usize {
-        // The closure inherits AVX-512F from this function.
-        super::block(s, first, bax, bay, sc, |s, r0, excl, cols, _, hits| {
-            hits_avx512(s, r0, excl, cols, hits)
-        })
+        // The closures inherit AVX-512F from this function.
+        super::block(
+            s,
+            first,
+            bax,
+            bay,
+            sc,
+            |s, cols, c| gather_avx512(s, cols, c),
+            |s, r0, excl, c, hits| hits_avx512(s, r0, excl, c, hits),
+        )
+    }
+
+    /// `gather` for [`super::block`], eight places at a time (the copies of a range's last
+    /// group run past its end, onto entries that the next range or the scan's mask discards).
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn gather_avx512(s: &Scene, cols: [(usize, usize); 3], c: &mut Candidates) {
+        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
+        assert!(c.place.len() >= places + PAD && c.lanes.iter().all(|l| l.len() >= places + PAD));
+        let offsets = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
+        let mut m = 0;
+        for (lo, hi) in cols {
+            // The places end at most at the vertex count n, and the lanes and `sorted` have
+            // n + PAD entries (asserted in `contact_forces`): the reads stay in bounds.
+            debug_assert!(
+                s.lanes.iter().all(|l| hi + PAD <= l.len()) && hi + PAD <= s.sorted.len()
+            );
+            let mut p = lo;
+            while p < hi {
+                let at = m + (p - lo);
+                // SAFETY: p + 8 <= hi + PAD for the reads (see above); at + 8 <= places + PAD
+                // for the writes (asserted above).
+                unsafe {
+                    for (to, from) in c.lanes.iter_mut().zip(&s.lanes) {
+                        let v = _mm512_loadu_pd(from.as_ptr().add(p));
+                        _mm512_storeu_pd(to.as_mut_ptr().add(at), v);
+                    }
+                    let vs = _mm256_loadu_si256(s.sorted.as_ptr().add(p).cast());
+                    _mm256_storeu_si256(c.vertex.as_mut_ptr().add(at).cast(), vs);
+                    let ps = _mm512_add_epi64(_mm512_set1_epi64(p as i64), offsets);
+                    _mm512_storeu_si512(c.place.as_mut_ptr().add(at).cast(), ps);
+                }
+                p += 8;
+            }
+            m += hi - lo;
+        }
+        c.len = m;
     }
 
     /// `find` for [`super::block`], with the same arithmetic as [`super::scalar_hits`] eight
-    /// lanes at a time (lanes beyond a range are masked off).
+    /// lanes at a time (lanes beyond the run are masked off).
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn hits_avx512(
         s: &Scene,
         r0: (f64, f64),
         excl: [u32; 3],
-        cols: [(usize, usize); 3],
+        c: &Candidates,
         hits: &mut Hits,
     ) -> usize {
-        let l = &s.lanes;
-        let places: usize = cols.iter().map(|(lo, hi)| hi - lo).sum();
-        assert!(hits.place.len() >= places + PAD);
-        // The places end at most at the vertex count n, and the lanes have n + PAD entries.
-        debug_assert!(
-            l.iter()
-                .all(|lane| cols.iter().all(|&(_, hi)| hi + PAD <= lane.len()))
-                && cols.iter().all(|&(_, hi)| hi + PAD <= s.sorted.len())
-        );
+        let l = &c.lanes;
+        assert!(hits.place.len() >= c.len + PAD);
+        assert!(c.place.len() >= c.len + PAD && l.iter().all(|l| l.len() >= c.len + PAD));
         let (x0, y0) = (_mm512_set1_pd(r0.0), _mm512_set1_pd(r0.1));
         let (reach2, drmax2) = (_mm512_set1_pd(s.reach2), _mm512_set1_pd(s.drmax2));
         let (zero, one) = (_mm512_setzero_pd(), _mm512_set1_pd(1.0));
         let ex = excl.map(|e| _mm512_set1_epi64(e as i64));
-        let offsets = _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0);
         let mut nh = 0;
-        for (lo, hi) in cols {
-            let mut p = lo;
-            while p < hi {
-                let valid: __mmask8 = if hi - p >= 8 {
-                    0xff
-                } else {
-                    (1 << (hi - p)) - 1
-                };
-                // SAFETY: the masked loads read only the valid lanes p..min(p + 8, hi), and
-                // hi <= n <= lane.len(): the places come from `start`, which ends at n
-                // (asserted in `contact_forces`) and does not decrease.
-                let load = |k: usize| unsafe { _mm512_maskz_loadu_pd(valid, l[k].as_ptr().add(p)) };
-                let wx = _mm512_sub_pd(x0, load(lane::X));
-                let wy = _mm512_sub_pd(y0, load(lane::Y));
-                let dr2 = _mm512_add_pd(_mm512_mul_pd(wx, wx), _mm512_mul_pd(wy, wy));
-                let near = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(valid, dr2, reach2);
-                // SAFETY: as for the lanes (`sorted` has n + PAD entries).
-                // (The 512-bit masked load: the 256-bit one would need AVX-512VL.)
-                let vs = unsafe {
-                    _mm512_maskz_loadu_epi32(valid.into(), s.sorted.as_ptr().add(p).cast())
-                };
-                let vs = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(vs));
-                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[0]);
-                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[1]);
-                let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[2]);
-                if near == 0 {
-                    // No candidate within reach: the narrow phase would keep none.
-                    p += 8;
-                    continue;
-                }
-                // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
-                let edge = |ekx: usize, eky: usize, ekk: usize| {
-                    let (ex, ey) = (load(ekx), load(eky));
-                    let dot = _mm512_add_pd(_mm512_mul_pd(wx, ex), _mm512_mul_pd(wy, ey));
-                    let xi = _mm512_mul_pd(dot, load(ekk));
-                    // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
-                    // exactly f64::clamp.
-                    let xt = _mm512_min_pd(one, _mm512_max_pd(zero, xi));
-                    let dx = _mm512_sub_pd(wx, _mm512_mul_pd(xt, ex));
-                    let dy = _mm512_sub_pd(wy, _mm512_mul_pd(xt, ey));
-                    let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-                    (xi, xt, dx, dy, d2)
-                };
-                let a = edge(lane::EAX, lane::EAY, lane::EAA);
-                let b = edge(lane::EBX, lane::EBY, lane::EBB);
-                let pick_b = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a.4, b.4);
-                let xi = _mm512_mask_blend_pd(pick_b, a.0, b.0);
-                let xt = _mm512_mask_blend_pd(pick_b, a.1, b.1);
-                let dx = _mm512_mask_blend_pd(pick_b, a.2, b.2);
-                let dy = _mm512_mask_blend_pd(pick_b, a.3, b.3);
-                let d2 = _mm512_mask_blend_pd(pick_b, a.4, b.4);
-                // Not (xi > 1 or d2 >= drmax^2).
-                let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
-                let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(keep, d2, drmax2);
-                let places = _mm512_add_epi64(_mm512_set1_epi64(p as i64), offsets);
-                let picks = _mm512_maskz_mov_epi64(pick_b, _mm512_set1_epi64(-1));
-                // SAFETY: every lane of `hits` has room for nh + 8 values (asserted above, and
-                // nh counts kept places only); the stores are unaligned.
-                unsafe {
-                    let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
-                    let pack = |v| _mm512_maskz_compress_pd(keep, v);
-                    _mm512_storeu_pd(at(&mut hits.xt), pack(xt));
-                    _mm512_storeu_pd(at(&mut hits.drx), pack(dx));
-                    _mm512_storeu_pd(at(&mut hits.dry), pack(dy));
-                    _mm512_storeu_pd(at(&mut hits.d2), pack(d2));
-                    let place = hits.place.as_mut_ptr().add(nh).cast();
-                    _mm512_storeu_si512(place, _mm512_maskz_compress_epi64(keep, places));
-                    let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
-                    _mm512_storeu_si512(pick, _mm512_maskz_compress_epi64(keep, picks));
-                }
-                nh += keep.count_ones() as usize;
-                p += 8;
+        let mut i = 0;
+        while i < c.len {
+            let valid: __mmask8 = if c.len - i >= 8 {
+                0xff
+            } else {
+                (1 << (c.len - i)) - 1
+            };
+            // SAFETY: i + 8 <= c.len + PAD <= every lane's length (asserted above).
+            let load = |k: usize| unsafe { _mm512_loadu_pd(l[k].as_ptr().add(i)) };
+            let wx = _mm512_sub_pd(x0, load(lane::X));
+            let wy = _mm512_sub_pd(y0, load(lane::Y));
+            let dr2 = _mm512_add_pd(_mm512_mul_pd(wx, wx), _mm512_mul_pd(wy, wy));
+            let near = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(valid, dr2, reach2);
+            // SAFETY: as for the lanes.
+            let vs = unsafe { _mm256_loadu_si256(c.vertex.as_ptr().add(i).cast()) };
+            let vs = _mm512_cvtepu32_epi64(vs);
+            let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[0]);
+            let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[1]);
+            let near = _mm512_mask_cmpneq_epi64_mask(near, vs, ex[2]);
+            // Both edges: xi = (w . e) (1 / |e|^2), xt = clamp(xi, 0, 1), dr = w - xt e.
+            let edge = |ekx: usize, eky: usize, ekk: usize| {
+                let (ex, ey) = (load(ekx), load(eky));
+                let dot = _mm512_add_pd(_mm512_mul_pd(wx, ex), _mm512_mul_pd(wy, ey));
+                let xi = _mm512_mul_pd(dot, load(ekk));
+                // max(0, xi) is 0 if 0 > xi, else xi (also if xi is NaN); likewise min:
+                // exactly f64::clamp.
+                let xt = _mm512_min_pd(one, _mm512_max_pd(zero, xi));
+                let dx = _mm512_sub_pd(wx, _mm512_mul_pd(xt, ex));
+                let dy = _mm512_sub_pd(wy, _mm512_mul_pd(xt, ey));
+                let d2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                (xi, xt, dx, dy, d2)
+            };
+            let a = edge(lane::EAX, lane::EAY, lane::EAA);
+            let b = edge(lane::EBX, lane::EBY, lane::EBB);
+            let pick_b = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a.4, b.4);
+            let xi = _mm512_mask_blend_pd(pick_b, a.0, b.0);
+            let xt = _mm512_mask_blend_pd(pick_b, a.1, b.1);
+            let dx = _mm512_mask_blend_pd(pick_b, a.2, b.2);
+            let dy = _mm512_mask_blend_pd(pick_b, a.3, b.3);
+            let d2 = _mm512_mask_blend_pd(pick_b, a.4, b.4);
+            // Not (xi > 1 or d2 >= drmax^2).
+            let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGT_UQ>(near, xi, one);
+            let keep = _mm512_mask_cmp_pd_mask::<_CMP_NGE_UQ>(keep, d2, drmax2);
+            // SAFETY: as for the lanes.
+            let places = unsafe { _mm512_loadu_si512(c.place.as_ptr().add(i).cast()) };
+            let picks = _mm512_maskz_mov_epi64(pick_b, _mm512_set1_epi64(-1));
+            // SAFETY: every lane of `hits` has room for nh + 8 values (asserted above, and
+            // nh counts kept candidates only); the stores are unaligned.
+            unsafe {
+                let at = |v: &mut Vec<f64>| v.as_mut_ptr().add(nh);
+                let pack = |v| _mm512_maskz_compress_pd(keep, v);
+                _mm512_storeu_pd(at(&mut hits.xt), pack(xt));
+                _mm512_storeu_pd(at(&mut hits.drx), pack(dx));
+                _mm512_storeu_pd(at(&mut hits.dry), pack(dy));
+                _mm512_storeu_pd(at(&mut hits.d2), pack(d2));
+                let place = hits.place.as_mut_ptr().add(nh).cast();
+                _mm512_storeu_si512(place, _mm512_maskz_compress_epi64(keep, places));
+                let pick = hits.pick_b.as_mut_ptr().add(nh).cast();
+                _mm512_storeu_si512(pick, _mm512_maskz_compress_epi64(keep, picks));
             }
+            nh += keep.count_ones() as usize;
+            i += 8;
         }
         nh
     }
