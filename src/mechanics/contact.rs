@@ -1,31 +1,26 @@
 //! Contact between cells and self-contact (physics.md section 3): a cell list of uniform boxes
 //! rebuilt every step (broad phase), then the point-edge traction-separation law (narrow
-//! phase). The vertices `r0` are taken in box order (those of one box share their candidates
-//! and the caches), in fixed blocks; each gathers its own contact acceleration, and the
-//! reactions on the edge ends `r1`, `r2` are recorded per block and applied block by block, so
-//! the sums are race-free and in an order that does not depend on the number of threads.
+//! phase). The vertices r0 are taken in box order, in blocks of whole box columns; each block
+//! adds r0's own acceleration and the reactions on the edge ends r1, r2 to a buffer of the
+//! places it reaches, and each place's acceleration is the sum of those buffers in block order.
+//! The sums are race-free and in an order that does not depend on the number of threads.
 //!
-//! Layout for speed: the cell list keeps, in box order, a copy of every vertex's position, of
-//! the two edge vectors at it and of its neighbours along its cell, so that scanning a 3 x 3
-//! neighbourhood reads contiguous memory, four candidates at a time where the processor has
-//! AVX2. The reactions of each block are bucketed by the chunk of vertices they act on, so that
-//! they can be applied chunk by chunk in parallel. None of this changes a result: every vertex
-//! sees its candidates in the same order (box by box, increasing index within a box), every
-//! quantity is computed by the same operations in the same order (vector lanes do exactly the
-//! scalar arithmetic, without fused multiply-adds), and every vertex receives its own
-//! acceleration, then its reactions in block order, then in the order they arose, whatever the
+//! Layout for speed: the cell list keeps, in box order, a copy of every vertex's position,
+//! velocity, the two edge vectors at it, its neighbours along its cell and their places, so
+//! that the contact loop reads and writes only box-ordered memory. The vertices of one box
+//! share one run of candidates (their 3 x 3 boxes, copied together), scanned eight or four at a
+//! time where the processor has AVX-512F or AVX2. None of this changes a result: every vertex
+//! sees its candidates in the same order (box by box, increasing index within a box), and
+//! every quantity is computed by the same operations in the same order (vector lanes do
+//! exactly the scalar arithmetic, without fused multiply-adds), whatever the path and the
 //! number of threads.
 
 use super::params::{CellInputs, MechParams};
 use super::tissue::Tissue;
 use rayon::prelude::*;
 
-/// Vertices per block of the contact loop: the unit of parallel work and of summation order.
-const BLOCK: usize = 1024;
-
-/// Reactions are bucketed by target chunks of `1 << CHUNK_SHIFT` vertices (only the unit of
-/// parallel application: it does not change any sum).
-const CHUNK_SHIFT: usize = 13;
+/// Places per block of the contact loop (about): the unit of parallel work.
+const BLOCK: usize = 2048;
 
 /// Spare entries after the box-order lanes and the hits, so that a scan may read and write
 /// whole groups of up to eight.
@@ -50,12 +45,15 @@ pub mod lane {
 }
 
 /// The fields of a [`CellList`]'s `ids`: the vertex, its previous and next vertex along its
-/// cell, and its cell.
+/// cell, its cell, and the places in box order of the previous and next vertex.
 pub mod slot {
     pub const V: usize = 0;
     pub const VA: usize = 1;
     pub const VB: usize = 2;
     pub const OWNER: usize = 3;
+    pub const PA: usize = 4;
+    pub const PB: usize = 5;
+    pub const COUNT: usize = 6;
 }
 
 /// Uniform boxes over the tissue's bounding box; boxes hold vertex indices in increasing order.
@@ -79,7 +77,9 @@ pub struct CellList {
     /// (private: the contact loop relies on their length).
     lanes: [Vec<f64>; lane::COUNT],
     /// Neighbours and cell in box order (see [`slot`]).
-    pub ids: Vec<[u32; 4]>,
+    pub ids: Vec<[u32; slot::COUNT]>,
+    /// The velocity (x, y) of each vertex, in box order.
+    vel: [Vec<f64>; 2],
     /// Scratch: the next free place of each box while sorting.
     fill: Vec<u32>,
 }
@@ -207,7 +207,12 @@ impl CellList {
             self.place_of[v as usize] = p as u32;
         }
         // Gather the lanes in box order.
-        self.ids.resize(n, [0; 4]);
+        self.ids.resize(n, [0; slot::COUNT]);
+        let [vel_x, vel_y] = self.vel.each_mut().map(|l| {
+            l.resize(n, 0.0);
+            l.par_chunks_mut(PASS)
+        });
+        let place_of = &self.place_of[..];
         let mut lanes = self.lanes.each_mut().map(|l| {
             l.resize(n + PAD, 0.0);
             l[..n].chunks_mut(PASS)
@@ -218,17 +223,22 @@ impl CellList {
         parts
             .into_par_iter()
             .zip(self.ids.par_chunks_mut(PASS))
+            .zip(vel_x.zip(vel_y))
             .zip(self.sorted[..n].par_chunks(PASS))
-            .for_each(|((mut l, is), vs)| {
+            .for_each(|(((mut l, is), (ux, uy)), vs)| {
                 let len = vs.len();
                 assert!(is.len() == len && l.iter().all(|l| l.len() == len));
+                assert!(ux.len() == len && uy.len() == len);
                 for (k, (i, &v)) in is.iter_mut().zip(vs).enumerate() {
                     let v = v as usize;
                     let (va, vb) = (topo.prev[v], topo.next[v]);
                     let (rx, ry) = (x[v], y[v]);
                     let (eax, eay) = (x[va as usize] - rx, y[va as usize] - ry);
                     let (ebx, eby) = (x[vb as usize] - rx, y[vb as usize] - ry);
-                    *i = [v as u32, va, vb, topo.owner[v]];
+                    let (pa, pb) = (place_of[va as usize], place_of[vb as usize]);
+                    *i = [v as u32, va, vb, topo.owner[v], pa, pb];
+                    ux[k] = t.vx[v];
+                    uy[k] = t.vy[v];
                     let values = [
                         rx,
                         ry,
@@ -311,9 +321,6 @@ fn edge_closest(wx: f64, wy: f64, ex: f64, ey: f64, inv_ee: f64) -> (f64, f64, f
     (xi, xt, dx, dy, dx * dx + dy * dy)
 }
 
-/// One reaction: the target vertex and its acceleration.
-type Reaction = (u32, f64, f64);
-
 /// The candidates of the vertices of one box: the places of the 3 x 3 boxes around it, copied
 /// into one run in the order of the places, so that each vertex of the box scans them in whole
 /// groups, with no branch but the loop's. Each lane has room for `PAD` entries past the run
@@ -373,8 +380,10 @@ impl Hits {
 /// The buffers of one block of the contact loop.
 #[derive(Debug, Default, Clone)]
 struct BlockScratch {
-    /// Per target chunk: the reactions in the order they arose.
-    buckets: Vec<Vec<Reaction>>,
+    /// The accelerations this block gives the places of its reach (see [`Blocks`]), in the
+    /// order they arose.
+    acc_x: Vec<f64>,
+    acc_y: Vec<f64>,
     /// The candidates of the current box.
     cand: Candidates,
     /// The current r0's contacts, in scan order.
@@ -385,9 +394,45 @@ struct BlockScratch {
 #[derive(Debug, Default, Clone)]
 pub struct ContactScratch {
     blocks: Vec<BlockScratch>,
-    /// Each vertex's own contact acceleration, in box order.
-    own_x: Vec<f64>,
-    own_y: Vec<f64>,
+    /// Each place's contact acceleration, summed over the blocks.
+    sum_x: Vec<f64>,
+    sum_y: Vec<f64>,
+}
+
+/// Box columns per block of the contact loop, at least (more where columns hold few places).
+const BLOCK_COLUMNS: usize = 8;
+
+/// The blocks of the contact loop: runs of whole box columns (boxes `c * ny .. (c + 1) * ny`
+/// for column `c`), in order. A vertex r0 of column c touches r1 in columns c - 1 ..= c + 1
+/// and r2, one edge (shorter than a box) from r1, in columns c - 2 ..= c + 2: the block's
+/// *reach*, the places it may give accelerations to, is its own places and those of two
+/// columns on either side. Blocks are made from the cell list alone, so they and every sum
+/// over them are the same at any number of threads.
+struct Blocks {
+    /// Block `k` owns the places `own[k]..own[k + 1]`.
+    own: Vec<usize>,
+    /// Block `k` reaches the places `reach[k].0..reach[k].1`.
+    reach: Vec<(usize, usize)>,
+}
+
+impl Blocks {
+    fn new(list: &CellList, n: usize) -> Blocks {
+        let (nx, ny) = (list.nx, list.ny);
+        // About BLOCK places per block, and never fewer than two blocks' columns of reach
+        // on either side (so that a place is reached by its own block and the two beside it).
+        let width = BLOCK_COLUMNS.max((BLOCK * nx).div_ceil(n.max(1)));
+        let count = nx.div_ceil(width);
+        let at = |c: isize| list.start[(c.clamp(0, nx as isize) as usize) * ny] as usize;
+        let own = (0..=count).map(|k| at((k * width) as isize)).collect();
+        let reach = (0..count as isize)
+            .map(|k| (at(k * width as isize - 2), at((k + 1) * width as isize + 2)))
+            .collect();
+        Blocks { own, reach }
+    }
+
+    fn len(&self) -> usize {
+        self.reach.len()
+    }
 }
 
 /// What the contact loop reads, shared by all blocks.
@@ -396,7 +441,8 @@ struct Scene<'a> {
     topo: &'a Topology,
     inputs: &'a CellInputs<'a>,
     lanes: [&'a [f64]; lane::COUNT],
-    ids: &'a [[u32; 4]],
+    ids: &'a [[u32; slot::COUNT]],
+    vel: [&'a [f64]; 2],
     sorted: &'a [u32],
     start: &'a [u32],
     box_of: &'a [u32],
@@ -412,7 +458,6 @@ struct Scene<'a> {
     self_check: bool,
     friction_on: bool,
     any_rigid: bool,
-    chunks: usize,
 }
 
 /// How the contact loop finds the contacts of a vertex. All give the same results, bit for bit;
@@ -481,7 +526,9 @@ pub fn contact_forces_with(
     assert!(ax.len() == n && ay.len() == n && topo.owner.len() == n);
     assert!(list.lanes.iter().all(|l| l.len() == n + PAD));
     assert!(list.sorted.len() == n + PAD && list.ids.len() == n && list.box_of.len() == n);
+    assert!(list.vel.iter().all(|l| l.len() == n) && list.place_of.len() == n);
     assert!(list.start.last().is_some_and(|&e| e as usize == n));
+    assert!(list.start.len() == list.nx * list.ny + 1);
     let drmax = params.drmax();
     let scene = Scene {
         t,
@@ -489,6 +536,7 @@ pub fn contact_forces_with(
         inputs,
         lanes: list.lanes.each_ref().map(|l| &l[..]),
         ids: &list.ids,
+        vel: list.vel.each_ref().map(|l| &l[..]),
         sorted: &list.sorted,
         start: &list.start,
         box_of: &list.box_of,
@@ -504,67 +552,85 @@ pub fn contact_forces_with(
         self_check: params.lmin < params.h,
         friction_on: !inputs.friction.is_zero(),
         any_rigid: t.rigid.iter().any(|&r| r),
-        chunks: n.div_ceil(1 << CHUNK_SHIFT).max(1),
     };
-    let blocks = n.div_ceil(BLOCK);
-    scratch.blocks.resize_with(blocks, Default::default);
-    // The blocks run over the vertices in box order: neighbouring vertices share candidates.
-    scratch.own_x.clear();
-    scratch.own_x.resize(n, 0.0);
-    scratch.own_y.clear();
-    scratch.own_y.resize(n, 0.0);
+    let blocks = Blocks::new(list, n);
+    scratch.blocks.resize_with(blocks.len(), Default::default);
     let path = path.unwrap_or_else(Path::best);
     assert!(
         path.available(),
         "{path:?} is not available on this processor"
     );
     let total = scratch
-        .own_x
-        .par_chunks_mut(BLOCK)
-        .zip(scratch.own_y.par_chunks_mut(BLOCK))
-        .zip(scratch.blocks.par_iter_mut())
+        .blocks
+        .par_iter_mut()
         .enumerate()
-        .map(|(blk, ((bax, bay), sc))| {
-            let first = blk * BLOCK;
+        .map(|(k, sc)| {
+            let own = blocks.own[k]..blocks.own[k + 1];
+            let reach = blocks.reach[k];
             match path {
                 // SAFETY: the processor has AVX2 (asserted above).
                 #[cfg(target_arch = "x86_64")]
-                Path::Avx2 => unsafe { simd::block(&scene, first, bax, bay, sc) },
+                Path::Avx2 => unsafe { simd::block(&scene, own, reach, sc) },
                 // SAFETY: the processor has AVX-512F (asserted above).
                 #[cfg(target_arch = "x86_64")]
-                Path::Avx512 => unsafe { simd512::block(&scene, first, bax, bay, sc) },
-                _ => block(&scene, first, bax, bay, sc, scalar_gather, scalar_hits),
+                Path::Avx512 => unsafe { simd512::block(&scene, own, reach, sc) },
+                _ => block(&scene, own, reach, sc, scalar_gather, scalar_hits),
             }
         })
         .sum();
-    // Every vertex gets its own contact acceleration, then its reactions in block order, then
-    // in the order they arose.
-    let blocks = &scratch.blocks[..blocks];
-    let (own_x, own_y, place_of) = (&scratch.own_x[..], &scratch.own_y[..], &list.place_of[..]);
-    ax.par_chunks_mut(1 << CHUNK_SHIFT)
-        .zip(ay.par_chunks_mut(1 << CHUNK_SHIFT))
+    // Each place's acceleration: the sum over the blocks that reach it, in block order.
+    scratch.sum_x.resize(n, 0.0);
+    scratch.sum_y.resize(n, 0.0);
+    let (sums_x, sums_y) = (
+        split_by(&mut scratch.sum_x, &blocks.own),
+        split_by(&mut scratch.sum_y, &blocks.own),
+    );
+    let done = &scratch.blocks[..blocks.len()];
+    sums_x
+        .into_par_iter()
+        .zip(sums_y)
+        .enumerate()
+        .for_each(|(k, (sx, sy))| {
+            let first = blocks.own[k];
+            sx.fill(0.0);
+            sy.fill(0.0);
+            for j in k.saturating_sub(1)..(k + 2).min(done.len()) {
+                let (lo, hi) = blocks.reach[j];
+                // The part of block k's places that block j reaches.
+                let (a, b) = (lo.max(first), hi.min(first + sx.len()));
+                if a >= b {
+                    continue;
+                }
+                let (from_x, from_y) = (
+                    &done[j].acc_x[a - lo..b - lo],
+                    &done[j].acc_y[a - lo..b - lo],
+                );
+                let (to_x, to_y) = (&mut sx[a - first..b - first], &mut sy[a - first..b - first]);
+                for (to, from) in to_x.iter_mut().zip(from_x) {
+                    *to += from;
+                }
+                for (to, from) in to_y.iter_mut().zip(from_y) {
+                    *to += from;
+                }
+            }
+        });
+    let (sum_x, sum_y, place_of) = (&scratch.sum_x[..], &scratch.sum_y[..], &list.place_of[..]);
+    ax.par_chunks_mut(PASS)
+        .zip(ay.par_chunks_mut(PASS))
         .enumerate()
         .for_each(|(c, (cax, cay))| {
-            let base = c << CHUNK_SHIFT;
-            for (i, (a_x, a_y)) in cax.iter_mut().zip(cay.iter_mut()).enumerate() {
-                let p = place_of[base + i] as usize;
-                *a_x += own_x[p];
-                *a_y += own_y[p];
-            }
-            for sc in blocks {
-                for &(v, fx, fy) in &sc.buckets[c] {
-                    let i = v as usize - base;
-                    cax[i] += fx;
-                    cay[i] += fy;
-                }
+            let places = &place_of[c * PASS..c * PASS + cax.len()];
+            for ((a_x, a_y), &p) in cax.iter_mut().zip(cay.iter_mut()).zip(places) {
+                *a_x += sum_x[p as usize];
+                *a_y += sum_y[p as usize];
             }
         });
     total
 }
 
-/// The contact loop over the places `first..first + bax.len()` in box order: writes each
-/// place's vertex r0's own contact acceleration to `bax`, `bay` and records the reactions in
-/// `sc`. Returns the number of interactions.
+/// The contact loop over the places `own` in box order: adds, in the order they arise, each
+/// r0's own contact acceleration and the reactions on the edge ends r1, r2 to `sc`'s
+/// accelerations of the places `reach.0..reach.1`. Returns the number of interactions.
 ///
 /// `gather(scene, cols, cand)` copies the places `cols` (three ranges, in order) into `cand`;
 /// `find(scene, r0, excl, cand, hits)` finds r0's contacts among `cand` other than the
@@ -573,9 +639,8 @@ pub fn contact_forces_with(
 #[inline(always)]
 fn block<G, F>(
     s: &Scene,
-    first: usize,
-    bax: &mut [f64],
-    bay: &mut [f64],
+    own: std::ops::Range<usize>,
+    reach: (usize, usize),
     sc: &mut BlockScratch,
     gather: G,
     find: F,
@@ -585,30 +650,31 @@ where
     F: Fn(&Scene, (f64, f64), [u32; 3], &Candidates, &mut Hits) -> usize,
 {
     let t = s.t;
-    let (vx, vy) = (&t.vx[..], &t.vy[..]);
+    let [vx, vy] = s.vel;
     let BlockScratch {
-        buckets,
+        acc_x,
+        acc_y,
         cand,
         hits,
     } = sc;
-    buckets.resize_with(s.chunks, Vec::new);
-    for b in buckets.iter_mut() {
-        b.clear();
-    }
-    if bax.is_empty() {
+    let lo = reach.0;
+    acc_x.clear();
+    acc_x.resize(reach.1 - lo, 0.0);
+    acc_y.clear();
+    acc_y.resize(reach.1 - lo, 0.0);
+    if own.is_empty() {
         return 0;
     }
     let mut count = 0;
     let (lx, ly) = (s.lanes[lane::X], s.lanes[lane::Y]);
     // The box of the current place (places are in box order; boxes may be empty).
-    let mut b = s.box_of[s.sorted[first] as usize] as usize;
+    let mut b = s.box_of[s.sorted[own.start] as usize] as usize;
     let mut last_box = usize::MAX;
-    for (k, (a_x, a_y)) in bax.iter_mut().zip(bay.iter_mut()).enumerate() {
-        let place = first + k;
+    for place in own {
         while s.start[b + 1] as usize <= place {
             b += 1;
         }
-        let [v0, va, vb, p0] = s.ids[place];
+        let [v0, va, vb, p0, _, _] = s.ids[place];
         let (v0, p0) = (v0 as usize, p0 as usize);
         let (x0, y0) = (lx[place], ly[place]);
         let excl = [v0 as u32, va, vb];
@@ -626,20 +692,24 @@ where
         let lanes = hits.place[..nh].iter().zip(&hits.pick_b[..nh]);
         let lanes = lanes.zip(hits.xt[..nh].iter().zip(&hits.drx[..nh]));
         let lanes = lanes.zip(hits.dry[..nh].iter().zip(&hits.d2[..nh]));
-        for (((&place, &pick_b), (&xt, &drx)), (&dry, &d2)) in lanes {
-            let id = &s.ids[place as usize];
-            let v1 = id[slot::V] as usize;
-            let v2 = id[if pick_b != 0 { slot::VB } else { slot::VA }] as usize;
+        for (((&q1, &pick_b), (&xt, &drx)), (&dry, &d2)) in lanes {
+            let q1 = q1 as usize;
+            let id = &s.ids[q1];
+            let q2 = id[if pick_b != 0 { slot::PB } else { slot::PA }] as usize;
             let p1 = id[slot::OWNER] as usize;
             if s.any_rigid && t.rigid[p0] && t.rigid[p1] {
                 continue;
             }
-            if s.self_check && p0 == p1 && !far_along(t, s.topo, v0, v1, v2, s.h) {
-                continue;
+            if s.self_check && p0 == p1 {
+                let v1 = id[slot::V] as usize;
+                let v2 = id[if pick_b != 0 { slot::VB } else { slot::VA }] as usize;
+                if !far_along(t, s.topo, v0, v1, v2, s.h) {
+                    continue;
+                }
             }
             let d = d2.sqrt();
-            let dvx = vx[v0] - vx[v1] - xt * (vx[v2] - vx[v1]);
-            let dvy = vy[v0] - vy[v1] - xt * (vy[v2] - vy[v1]);
+            let dvx = vx[place] - vx[q1] - xt * (vx[q2] - vx[q1]);
+            let dvy = vy[place] - vy[q1] - xt * (vy[q2] - vy[q1]);
             let q = (drx * dvx + dry * dvy) / d2;
             let mut f = -s.cc * q;
             if d < s.h {
@@ -665,12 +735,15 @@ where
             }
             gx += fx;
             gy += fy;
-            buckets[v1 >> CHUNK_SHIFT].push((v1 as u32, (xt - 1.0) * fx, (xt - 1.0) * fy));
-            buckets[v2 >> CHUNK_SHIFT].push((v2 as u32, -xt * fx, -xt * fy));
+            // r1 and r2 lie within the block's reach (see `Blocks`); the indexing checks it.
+            acc_x[q1 - lo] += (xt - 1.0) * fx;
+            acc_y[q1 - lo] += (xt - 1.0) * fy;
+            acc_x[q2 - lo] += -xt * fx;
+            acc_y[q2 - lo] += -xt * fy;
             count += 1;
         }
-        *a_x += gx;
-        *a_y += gy;
+        acc_x[place - lo] += gx;
+        acc_y[place - lo] += gy;
     }
     count
 }
@@ -737,17 +810,15 @@ mod simd {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn block(
         s: &Scene,
-        first: usize,
-        bax: &mut [f64],
-        bay: &mut [f64],
+        own: std::ops::Range<usize>,
+        reach: (usize, usize),
         sc: &mut BlockScratch,
     ) -> usize {
         // The closures inherit AVX2 from this function.
         super::block(
             s,
-            first,
-            bax,
-            bay,
+            own,
+            reach,
             sc,
             |s, cols, c| gather_avx2(s, cols, c),
             |s, r0, excl, c, hits| hits_avx2(s, r0, excl, c, hits),
@@ -917,17 +988,15 @@ mod simd512 {
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn block(
         s: &Scene,
-        first: usize,
-        bax: &mut [f64],
-        bay: &mut [f64],
+        own: std::ops::Range<usize>,
+        reach: (usize, usize),
         sc: &mut BlockScratch,
     ) -> usize {
         // The closures inherit AVX-512F from this function.
         super::block(
             s,
-            first,
-            bax,
-            bay,
+            own,
+            reach,
             sc,
             |s, cols, c| gather_avx512(s, cols, c),
             |s, r0, excl, c, hits| hits_avx512(s, r0, excl, c, hits),
