@@ -5,10 +5,16 @@
 //! cargo bench --bench mechanics
 //! RAYON_NUM_THREADS=1 cargo bench --bench mechanics
 //!
-//! Group `mechanics`: `hex_1000` (25 x 40 cells) and `hex_10000` (100 x 100 cells), 30
-//! vertices per cell. Throughput is per vertex, so criterion's time per element is the time
-//! per vertex-step. Each sheet is relaxed once before it is measured; the measured steps go on
-//! from there (without growth the relaxed sheet stays relaxed).
+//! Group `mechanics`: `hex_1000` (25 x 40 cells) and `hex_10000` (100 x 100 cells), 36
+//! vertices per cell (edges of 0.166, below the remeshing length lmax = 0.2). Throughput is per
+//! vertex, so criterion's time per element is the time per vertex-step. Each sheet is relaxed
+//! once before it is measured; the measured steps go on from there (without growth the relaxed
+//! sheet stays relaxed: its vertex count changes in about 1 step in 100).
+//!
+//! Edges generated just under lmax (0.199, 30 vertices per cell, as this bench had them up to
+//! December 2026) are stretched past it by the adhesion, so such a sheet is never relaxed:
+//! it is remeshed in most steps and its vertex count grows by 15 % over 1,000 steps, while
+//! criterion divides by the count it started with.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use polymorph::mechanics::random::Streams;
@@ -20,8 +26,11 @@ const DT: f64 = 1e-4;
 /// Relaxing steps before measuring: the gaps between the cells settle into the adhesion zone.
 const RELAX: usize = 300;
 
+/// The longest edge of the generated sheet.
+const MAX_EDGE: f64 = 0.17;
+
 fn relaxed(rows: usize, cols: usize) -> (Mechanics, Tissue, Streams, usize) {
-    let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, 0.2);
+    let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, MAX_EDGE);
     let mut m = Mechanics::new(MechParams::default(), None);
     let s = Streams::new(1);
     let inputs = CellInputs::defaults(0.0, 1e9);
