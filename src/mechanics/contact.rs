@@ -153,7 +153,11 @@ impl CellList {
         // Counting sort of the vertex indices by box (stable: increasing index in each box), in
         // parallel over ranges of boxes: each task counts, then places, the vertices of its
         // boxes. The result does not depend on the ranges.
-        let parts = rayon::current_num_threads().clamp(1, 64).min(nb);
+        // One part per thread, and one in all for a small tissue (see `CELLS_PER_TASK`).
+        let parts = rayon::current_num_threads()
+            .clamp(1, 64)
+            .min(nb)
+            .min(n.div_ceil(PASS).max(1));
         let bounds: Vec<usize> = (0..=parts).map(|i| nb * i / parts).collect();
         self.start.resize(nb + 1, 0);
         self.start[0] = 0;

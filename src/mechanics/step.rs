@@ -10,6 +10,11 @@ use super::topology;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
+/// Cells per parallel task, at least: a small tissue's stages run on one thread, since waking
+/// a second costs more than its share of the work (the default scene's 1 to 60 cells ran
+/// slower at 2 threads than at 1).
+pub const CELLS_PER_TASK: usize = 64;
+
 /// Wall time spent in each stage since the engine was made.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Timers {
@@ -119,6 +124,7 @@ impl Mechanics {
                 .zip(ays)
                 .zip(self.areas.par_iter_mut().zip(self.longest.par_iter_mut()))
                 .enumerate()
+                .with_min_len(CELLS_PER_TASK)
                 .for_each(|(p, ((ax, ay), (a, l)))| {
                     *a = tt.area(p);
                     *l = forces::cell_forces(tt, p, *a, inputs, params, terms, walls, ax, ay);
@@ -157,6 +163,7 @@ impl Mechanics {
                 .zip(vys)
                 .zip(self.areas.par_iter_mut())
                 .enumerate()
+                .with_min_len(CELLS_PER_TASK)
                 .for_each(|(p, ((((x, y), vx), vy), area))| {
                     if !rigid[p] {
                         let o = offsets[p];
@@ -204,6 +211,7 @@ impl Mechanics {
 pub fn max_edge(t: &Tissue) -> f64 {
     (0..t.cell_count())
         .into_par_iter()
+        .with_min_len(CELLS_PER_TASK)
         .map(|p| {
             let r = t.range(p);
             let n = r.len();

@@ -3,6 +3,7 @@
 
 use super::params::MechParams;
 use super::random::{Purpose, Streams};
+use super::step::CELLS_PER_TASK;
 use super::tissue::{Tissue, polygon_area, polygon_perimeter, second_moments};
 use rand::Rng;
 use rayon::prelude::*;
@@ -135,12 +136,14 @@ pub fn remesh_with(t: &mut Tissue, params: &MechParams, scratch: &mut RemeshScra
     let (lmax2, lmin2) = (params.lmax * params.lmax, params.lmin * params.lmin);
     if !(0..t.cell_count())
         .into_par_iter()
+        .with_min_len(CELLS_PER_TASK)
         .any(|p| needs_remesh(t, p, lmax2, lmin2))
     {
         return false;
     }
     let changed: Vec<(usize, Ring)> = (0..t.cell_count())
         .into_par_iter()
+        .with_min_len(CELLS_PER_TASK)
         .filter_map(|p| {
             needs_remesh(t, p, lmax2, lmin2).then(|| {
                 let mut ring = Ring::of(t, p);
