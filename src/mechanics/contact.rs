@@ -405,6 +405,7 @@ pub struct ContactScratch {
 
 /// Box columns per block of the contact loop, at least (more where columns hold few places).
 const BLOCK_COLUMNS: usize = 8;
+const _: () = assert!(BLOCK_COLUMNS > 2, "a block must be wider than its reach");
 
 /// The blocks of the contact loop: runs of whole box columns (boxes `c * ny .. (c + 1) * ny`
 /// for column `c`), in order. A vertex r0 of column c touches r1 in columns c - 1 ..= c + 1
@@ -422,8 +423,9 @@ struct Blocks {
 impl Blocks {
     fn new(list: &CellList, n: usize) -> Blocks {
         let (nx, ny) = (list.nx, list.ny);
-        // About BLOCK places per block, and never fewer than two blocks' columns of reach
-        // on either side (so that a place is reached by its own block and the two beside it).
+        // About BLOCK places per block, and at least BLOCK_COLUMNS columns: more than the two
+        // columns of reach on either side, so that a place is reached only by its own block
+        // and the two beside it (which the sum over the blocks relies on).
         let width = BLOCK_COLUMNS.max((BLOCK * nx).div_ceil(n.max(1)));
         let count = nx.div_ceil(width);
         let at = |c: isize| list.start[(c.clamp(0, nx as isize) as usize) * ny] as usize;
