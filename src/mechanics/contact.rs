@@ -600,17 +600,15 @@ pub fn contact_forces_with(
             let first = blocks.own[k];
             sx.fill(0.0);
             sy.fill(0.0);
-            for j in k.saturating_sub(1)..(k + 2).min(done.len()) {
-                let (lo, hi) = blocks.reach[j];
-                // The part of block k's places that block j reaches.
+            // The blocks beside k and k itself, in block order.
+            let near = k.saturating_sub(1)..(k + 2).min(done.len());
+            for (&(lo, hi), other) in blocks.reach[near.clone()].iter().zip(&done[near]) {
+                // The part of block k's places that the other block reaches.
                 let (a, b) = (lo.max(first), hi.min(first + sx.len()));
                 if a >= b {
                     continue;
                 }
-                let (from_x, from_y) = (
-                    &done[j].acc_x[a - lo..b - lo],
-                    &done[j].acc_y[a - lo..b - lo],
-                );
+                let (from_x, from_y) = (&other.acc_x[a - lo..b - lo], &other.acc_y[a - lo..b - lo]);
                 let (to_x, to_y) = (&mut sx[a - first..b - first], &mut sy[a - first..b - first]);
                 for (to, from) in to_x.iter_mut().zip(from_x) {
                     *to += from;
@@ -773,6 +771,8 @@ fn scalar_gather(s: &Scene, cols: [(usize, usize); 3], c: &mut Candidates) {
 
 /// `find` for [`block`], one candidate at a time: the broad phase keeps the candidates within
 /// reach, the narrow phase those in contact.
+// One index into nine lanes reads as the vector paths do.
+#[allow(clippy::needless_range_loop)]
 fn scalar_hits(
     s: &Scene,
     r0: (f64, f64),
@@ -968,8 +968,8 @@ mod simd {
             let (mut j, mut k) = (0, 0);
             while j < 4 {
                 if m >> j & 1 == 1 {
-                    t[m][2 * k] = 2 * j as i32;
-                    t[m][2 * k + 1] = 2 * j as i32 + 1;
+                    t[m][2 * k] = 2 * j;
+                    t[m][2 * k + 1] = 2 * j + 1;
                     k += 1;
                 }
                 j += 1;
