@@ -18,28 +18,15 @@
 //! batch of steps per vertex: divide by the steps for the time per vertex-step.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use polymorph::lang::check::{Options, check_file, check_source};
-use polymorph::sim::checkpoint;
+use polymorph::lang::check::{Options, check_source};
 use polymorph::sim::engine::Engine;
 use std::path::Path;
 
 #[path = "../examples/scale/model.rs"]
 mod scale;
-
-const STATE: &str = "models/morphogen_growth_60_cells.ckpt";
-
-fn default_scene() -> Engine {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (_, checked) = check_file(
-        &root.join("models/morphogen_growth.pm"),
-        &Options::default(),
-    )
-    .expect("the default scene reads");
-    let ir = checked.ir.expect("the default scene checks");
-    let mut e = Engine::new(ir, 1, true).expect("the default scene sets up");
-    checkpoint::read(&root.join(STATE), &mut e).expect("the saved 60-cell state restores");
-    e
-}
+#[path = "support/default_scene.rs"]
+mod support;
+use support::default_scene;
 
 fn default_1000_steps(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
