@@ -99,7 +99,7 @@ fn split_by<'a, T>(mut a: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
 const AHEAD: usize = 16;
 
 /// Hints the processor to load `r`'s cache line: the gather reads by vertex index, in an
-/// order the hardware cannot predict (10 % off the whole step on `hex_10000`).
+/// order the hardware cannot predict (8 % off a `hex_10000` step at 1 thread, 4 % at 2).
 #[inline(always)]
 fn prefetch<T>(r: &T) {
     #[cfg(target_arch = "x86_64")]
