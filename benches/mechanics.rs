@@ -23,6 +23,10 @@
 //! December 2026) are stretched past it by the adhesion, so such a sheet is never relaxed:
 //! it is remeshed in most steps and its vertex count grows by 15 % over 1,000 steps, while
 //! criterion divides by the count it started with.
+//!
+//! The same states as `.off` files, and our step timed on them, for a comparison with another
+//! program on the same machine: `examples/mechanics_states.rs` (docs/performance.md, "December
+//! 18: the seed on this machine").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use polymorph::mechanics::random::Streams;
