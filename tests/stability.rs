@@ -453,7 +453,7 @@ fn rest_area(t: &Tissue, p: usize, params: &MechParams) -> f64 {
 
 #[test]
 fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
-    // The raw deficit against the sum of the targets is 5 to 11 % here (10.6 % just after the
+    // The raw deficit against the sum of the targets is 5 to 11 % here (10.5 % just after the
     // first division): it is the cells' rest state under line tension and contractility,
     // not a lag. Against the rest areas it is within 3 % (transients right after divisions).
     let worst = fast_growth(1.0, 15_000, Some(0.03));
@@ -474,8 +474,8 @@ fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
 /// tissue expanding at relative rate g builds up a pressure ~ cv g R^2 at its centre and its
 /// cells fall behind their rest areas by a fraction that grows with the tissue (measured:
 /// 2 % at 30 cells, 6 % at 120, 8 % at 200, 10 % at about 400). The run stops when the
-/// targets' sum reaches half the walls' 30 x 30 area (t = 1.15, about 200 cells, 4 times the
-/// default scene's tissue; 7.7 % there): beyond that the walls confine the tissue (the
+/// targets' sum reaches half the walls' 30 x 30 area (t = 1.15, 189 cells, three times the
+/// default scene's tissue; 7.5 % there): beyond that the walls confine the tissue (the
 /// targets' sum passes the domain's area at t = 1.4), which is the squeeze case's business,
 /// and friction alone crosses 10 % at about 400 cells (t = 1.4, with or without walls). At 10 times the
 /// default growth rate "tracks within 10 %" is therefore a statement about tissues of up to
