@@ -24,40 +24,25 @@
 //! it is remeshed in most steps and its vertex count grows by 15 % over 1,000 steps, while
 //! criterion divides by the count it started with.
 //!
-//! The same states as `.off` files, and our step timed on them, for a comparison with another
-//! program on the same machine: `examples/mechanics_states.rs` (docs/performance.md, "December
-//! 18: the seed on this machine").
+//! The sheets come from benches/support/hex_sheet.rs. The same states as `.off` files, and our
+//! step timed on them, for a comparison with another program on the same machine:
+//! `examples/mechanics_states.rs` (docs/performance.md, "December 18: the seed on this
+//! machine").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use polymorph::mechanics::random::Streams;
-use polymorph::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
+use polymorph::mechanics::CellInputs;
 use std::hint::black_box;
 use std::time::Duration;
 
 #[path = "support/default_scene.rs"]
 mod support;
 
+#[path = "support/hex_sheet.rs"]
+mod hex_sheet;
+use hex_sheet::{DT, relaxed};
+
 /// Steps of `default_60_cells` between restorations of the saved state.
 const RESTORE_EVERY: u64 = 1000;
-
-const DT: f64 = 1e-4;
-
-/// Relaxing steps before measuring: the gaps between the cells settle into the adhesion zone.
-const RELAX: usize = 300;
-
-/// The longest edge of the generated sheet.
-const MAX_EDGE: f64 = 0.17;
-
-fn relaxed(rows: usize, cols: usize) -> (Mechanics, Tissue, Streams, usize) {
-    let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, MAX_EDGE);
-    let mut m = Mechanics::new(MechParams::default(), None);
-    let s = Streams::new(1);
-    let inputs = CellInputs::defaults(0.0, 1e9);
-    for k in 0..RELAX {
-        m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
-    }
-    (m, t, s, RELAX)
-}
 
 fn sheet(c: &mut Criterion, name: &str, rows: usize, cols: usize) {
     // As `polymorph run` does: the step runs inside the worker pool (RAYON_NUM_THREADS

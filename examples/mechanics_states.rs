@@ -27,7 +27,9 @@ use std::time::Instant;
 #[path = "../benches/support/default_scene.rs"]
 mod support;
 
-const DT: f64 = 1e-4;
+#[path = "../benches/support/hex_sheet.rs"]
+mod hex_sheet;
+use hex_sheet::DT;
 
 const USAGE: &str = "usage: mechanics_states export DIR\n       \
                      mechanics_states time FILE.off|default_60 WARMUP STEPS REPEATS";
@@ -55,18 +57,6 @@ fn main() -> ExitCode {
     }
 }
 
-/// The sheet of benches/mechanics.rs: 36 vertices per cell, relaxed 300 steps without growth.
-fn relaxed_sheet(rows: usize, cols: usize) -> Tissue {
-    let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, 0.17);
-    let mut m = Mechanics::new(MechParams::default(), None);
-    let s = Streams::new(1);
-    let inputs = CellInputs::defaults(0.0, 1e9);
-    for k in 0..300 {
-        m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
-    }
-    t
-}
-
 fn export(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let write = |name: &str, t: &Tissue| -> Result<(), String> {
@@ -81,8 +71,8 @@ fn export(dir: &Path) -> Result<(), String> {
         );
         Ok(())
     };
-    write("hex_1000.off", &relaxed_sheet(25, 40))?;
-    write("hex_10000.off", &relaxed_sheet(100, 100))?;
+    write("hex_1000.off", &hex_sheet::relaxed(25, 40).1)?;
+    write("hex_10000.off", &hex_sheet::relaxed(100, 100).1)?;
     write("default_60.off", &support::default_scene().tissue)
 }
 
