@@ -30,7 +30,6 @@
 //! machine").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use polymorph::mechanics::CellInputs;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -39,7 +38,7 @@ mod support;
 
 #[path = "support/hex_sheet.rs"]
 mod hex_sheet;
-use hex_sheet::{DT, relaxed};
+use hex_sheet::{DT, no_growth, relaxed};
 
 /// Steps of `default_60_cells` between restorations of the saved state.
 const RESTORE_EVERY: u64 = 1000;
@@ -49,7 +48,7 @@ fn sheet(c: &mut Criterion, name: &str, rows: usize, cols: usize) {
     // threads), so its parallel stages start from a worker.
     let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
     let (mut m, mut t, s, mut k) = pool.install(|| relaxed(rows, cols));
-    let inputs = CellInputs::defaults(0.0, 1e9);
+    let inputs = no_growth();
     let mut g = c.benchmark_group("mechanics");
     g.throughput(Throughput::Elements(t.vertex_count() as u64));
     g.sample_size(20);

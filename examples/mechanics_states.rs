@@ -1,6 +1,6 @@
 //! The mechanics benches' states as `.off` files, and our mechanics step timed on any `.off`:
 //! the PolyMorph side of a same-machine comparison with another program that reads the same
-//! files (docs/performance.md, "The seed on this machine").
+//! files (docs/performance.md, "December 18: the seed on this machine").
 //!
 //! cargo run --release --example mechanics_states -- export DIR
 //!     DIR/hex_1000.off, DIR/hex_10000.off: the sheets of `mechanics/hex_1000` and
@@ -18,18 +18,17 @@
 //! at the start of each timed step. Threads: RAYON_NUM_THREADS.
 
 use polymorph::io::off::{read_off, write_off_file};
-use polymorph::mechanics::random::Streams;
-use polymorph::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
+use polymorph::mechanics::Tissue;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 #[path = "../benches/support/default_scene.rs"]
 mod support;
 
 #[path = "../benches/support/hex_sheet.rs"]
 mod hex_sheet;
-use hex_sheet::DT;
+use hex_sheet::{DT, engine, no_growth};
 
 const USAGE: &str = "usage: mechanics_states export DIR\n       \
                      mechanics_states time FILE.off|default_60 WARMUP STEPS REPEATS";
@@ -91,7 +90,7 @@ fn time(what: &str, warmup: usize, steps: usize, repeats: usize) -> Result<(), S
         let (vertex_steps, seconds, end) = match &file {
             None => {
                 let mut e = pool.install(support::default_scene);
-                let (mut vertex_steps, mut spent) = (0.0, std::time::Duration::ZERO);
+                let (mut vertex_steps, mut spent) = (0.0, Duration::ZERO);
                 for k in 0..warmup + steps {
                     let (before, count) = (e.timers.mechanics, e.tissue.vertex_count());
                     pool.install(|| e.advance()).map_err(|e| e.to_string())?;
@@ -104,9 +103,8 @@ fn time(what: &str, warmup: usize, steps: usize, repeats: usize) -> Result<(), S
             }
             Some(start) => {
                 let mut t = start.clone();
-                let mut m = Mechanics::new(MechParams::default(), None);
-                let s = Streams::new(1);
-                let inputs = CellInputs::defaults(0.0, 1e9);
+                let (mut m, s) = engine();
+                let inputs = no_growth();
                 let mut step = |t: &mut Tissue, k: usize| {
                     pool.install(|| m.step(t, &inputs, DT, k as f64 * DT, &s));
                 };

@@ -7,18 +7,27 @@ use polymorph::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
 pub const DT: f64 = 1e-4;
 
 /// Relaxing steps before measuring: the gaps between the cells settle into the adhesion zone.
-pub const RELAX: usize = 300;
+const RELAX: usize = 300;
 
 /// The longest edge of the generated sheet.
 const MAX_EDGE: f64 = 0.17;
 
-/// `rows` x `cols` cells of size 1, default constants, no growth, relaxed `RELAX` steps: the
-/// engine (with its buffers), the sheet, the random streams and the next step's index.
+/// The engine the benches step: default constants, no walls, random streams of seed 1.
+pub fn engine() -> (Mechanics, Streams) {
+    (Mechanics::new(MechParams::default(), None), Streams::new(1))
+}
+
+/// Default per-cell inputs without growth or division.
+pub fn no_growth() -> CellInputs<'static> {
+    CellInputs::defaults(0.0, 1e9)
+}
+
+/// `rows` x `cols` cells of size 1, relaxed `RELAX` steps by [`engine`] with [`no_growth`]:
+/// the engine (with its buffers), the sheet, the random streams and the next step's index.
 pub fn relaxed(rows: usize, cols: usize) -> (Mechanics, Tissue, Streams, usize) {
     let mut t = Tissue::hexagonal(rows, cols, 1.0, 0.0, 0.0, 0.01, MAX_EDGE);
-    let mut m = Mechanics::new(MechParams::default(), None);
-    let s = Streams::new(1);
-    let inputs = CellInputs::defaults(0.0, 1e9);
+    let (mut m, s) = engine();
+    let inputs = no_growth();
     for k in 0..RELAX {
         m.step(&mut t, &inputs, DT, k as f64 * DT, &s);
     }
