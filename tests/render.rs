@@ -61,8 +61,12 @@ fn tissue() -> Tissue {
 /// A run folder: `FRAMES` frames at t = 0, 0.5, 1 (cells and/or grid), the grid field `c`
 /// a Gaussian around `HOT` of peak k + 1, and `parent`; the cells carry `c1` = cell index.
 fn run_folder(dir: &Path, with_cells: bool, with_grid: bool) {
+    run_folder_of(dir, &tissue(), with_cells, with_grid);
+}
+
+/// `run_folder` with the given tissue.
+fn run_folder_of(dir: &Path, t: &Tissue, with_cells: bool, with_grid: bool) {
     let g = grid_mesh();
-    let t = tissue();
     let n = t.cell_count();
     let mut cells = Vec::new();
     let mut grids = Vec::new();
@@ -73,7 +77,7 @@ fn run_folder(dir: &Path, with_cells: bool, with_grid: bool) {
             let c1: Vec<f64> = (0..n).map(|p| p as f64).collect();
             write_tissue_vtp(
                 &dir.join(&name),
-                &t,
+                t,
                 &vec![3; n],
                 &[CellField {
                     name: "c1",
@@ -290,6 +294,47 @@ fn outlines_leave_the_field_visible_inside_cells() {
         .flat_map(|dx| (-2..=2).map(move |dy| (px + dx, py + dy)))
         .any(|q| img.at(q) == type_colour(0));
     assert!(found, "no type-0 outline near {:?}", (px, py));
+}
+
+#[test]
+fn touching_cells_each_show_their_own_outline() {
+    // As in a tissue: neighbours 0.01 apart, far less than the outlines' width. Every cell's
+    // colour must show all along its edges, not only where no later-drawn neighbour lies.
+    let dir = TempDir::new("touching");
+    let mut t = Tissue::hexagonal(3, 4, 1.0, -0.5, -0.5, 0.01, 0.3);
+    t.cell_type = (0..t.cell_count() as u32).map(|p| p % 3).collect();
+    run_folder_of(&dir.0, &t, true, true);
+    let opts = RenderOptions::default(); // Auto: outlines over a field
+    let paths = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+    let cells = read_vtp(&dir.0.join("cells_000000.vtp")).unwrap();
+    let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+    let lay = frame_layout(Some(&cells), Some(&grid), &opts).unwrap();
+    let img = Image::read(&paths[0]);
+    let px = 1.0 / lay.scale().0;
+    for p in 0..t.cell_count() {
+        let want = type_colour(t.cell_type[p] as i64);
+        let r = t.range(p);
+        let (x, y) = (&t.x[r.clone()], &t.y[r]);
+        let n = x.len();
+        let shown = (0..n)
+            .filter(|&i| {
+                let j = (i + 1) % n;
+                let (ex, ey) = (x[j] - x[i], y[j] - y[i]);
+                let l = ex.hypot(ey);
+                // The edge's midpoint, 2.5 pixels inside the cell (its outline's middle).
+                let (mx, my) = (
+                    (x[i] + x[j]) / 2.0 - 2.5 * px * ey / l,
+                    (y[i] + y[j]) / 2.0 + 2.5 * px * ex / l,
+                );
+                let (cx, cy) = lay.to_pixel(mx, my);
+                (-1..=1).any(|dx| (-1..=1).any(|dy| img.at((cx + dx, cy + dy)) == want))
+            })
+            .count();
+        assert_eq!(
+            shown, n,
+            "cell {p}: its type's colour shows at only {shown} of its {n} edges"
+        );
+    }
 }
 
 #[test]

@@ -481,11 +481,19 @@ fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
 /// default growth rate "tracks within 10 %" is therefore a statement about tissues of up to
 /// a few hundred cells, not of any size.
 #[test]
-fn fast_growth_total_area_tracks_the_target_within_10_percent() {
+fn fast_growth_total_area_tracks_the_rest_areas_within_10_percent() {
     let worst = fast_growth(10.0, 15_000, Some(0.1));
     eprintln!(
         "worst deviation from the rest areas {:.4}, from A0 {:.4}",
         worst.0, worst.1
+    );
+    // Against A0 itself the model's own bound is the growth gate: A0 grows only while
+    // A > beta A0, so the targets never run more than 1 - beta ahead of the areas.
+    let gate = 1.0 - MechParams::default().beta;
+    assert!(
+        worst.1 < gate,
+        "the targets ran {:.4} ahead of the total area, past the growth gate's {gate}",
+        worst.1
     );
 }
 
