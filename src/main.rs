@@ -663,6 +663,19 @@ fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
                 started.elapsed().as_secs_f64(),
                 dir.display()
             );
+            let removing_events = engine.ir.events.iter().any(|ev| {
+                ev.actions
+                    .iter()
+                    .any(|a| matches!(a, polymorph::ir::model::Action::Remove(_)))
+            });
+            if engine.counters.removals > 0 && !removing_events {
+                eprintln!(
+                    "note: {} cell(s) were removed for an area below min_area = {}; with no \
+                     shrinking cells in the model that means cells collapsed or turned inside \
+                     out (a mechanical blow-up: try a smaller dt)",
+                    engine.counters.removals, engine.mechanics.params.min_area
+                );
+            }
             if how.timings {
                 for (stage, d) in engine.timers.entries() {
                     eprintln!("  {stage:<10} {:>9.3} s", d.as_secs_f64());

@@ -437,6 +437,22 @@ fn explicit_run_above_the_diffusion_limit_is_refused() {
     // The implicit schemes have no diffusion limit.
     let lod = Chemistry::new(g, schemes(DiffusionScheme::Lod), 1);
     assert_eq!(lod.substeps(100.0 * limit, &["c1"], &inputs, false), Ok(1));
+    // Sub-stepping stops at MAX_SUBSTEPS (a coefficient near overflow would otherwise take
+    // forever), with the count it would need in the message.
+    let max = polymorph::chemistry::stability::MAX_SUBSTEPS;
+    assert_eq!(
+        chem.substeps(max as f64 * limit, &["c1"], &inputs, true),
+        Ok(max)
+    );
+    let err = chem
+        .substeps(2.0 * max as f64 * limit, &["c1"], &inputs, true)
+        .unwrap_err();
+    assert_eq!(err.substeps_needed, 2.0 * max as f64);
+    assert!(
+        err.to_string()
+            .contains("`substep = on` would take 20000 sub-steps per step, more than the 10000"),
+        "{err}"
+    );
 }
 
 #[test]

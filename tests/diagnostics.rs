@@ -225,6 +225,10 @@ bad_models! {
     hexagonal_outside_domain,
     zero_softening_zone,
     normal_mean_below_min,
+    lognormal_cv_too_large,
+    normal_window_too_narrow,
+    chemistry_dt_too_small,
+    chemistry_dt_not_dividing_frames,
     // types and scopes
     vector_as_scalar,
     vector_in_reaction,

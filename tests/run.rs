@@ -317,6 +317,63 @@ fn a_nan_stops_the_run_with_exit_3_and_keeps_the_frames_before_it() {
     assert!(json["status"].as_str().unwrap().starts_with("failed:"));
 }
 
+#[test]
+fn a_mechanical_blow_up_stops_with_exit_3_instead_of_remeshing_without_end() {
+    let d = scratch("runaway");
+    let mut child = bin()
+        .args(["run", model("runaway_growth.pm").to_str().unwrap(), "-o"])
+        .arg(&d)
+        .arg("--quiet")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("the run hangs");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains("an edge's length (more than 100 x lmax) is ")
+            && e.contains("e291 at step 2")
+            && e.contains("cell 0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn cells_the_mechanics_removes_are_reported() {
+    let d = scratch("stiff-bending");
+    let o = run(&[
+        model("stiff_bending.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let e = stderr(&o);
+    assert!(
+        e.contains("cell(s) were removed for an area below min_area = 0"),
+        "{e}"
+    );
+    let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
+    let last: usize = summary
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last, 0, "the cells are gone: {summary}");
+}
+
 fn snapshot(args: &[&str]) -> Output {
     bin()
         .arg("snapshot")

@@ -21,6 +21,9 @@ use std::fmt;
 
 pub const DIFFUSION_LIMIT: f64 = 0.5;
 pub const DECAY_LIMIT: f64 = 2.0;
+/// The most sub-steps `substep = on` takes per step: beyond that the run would crawl (or, for a
+/// coefficient near overflow, never end), and a smaller dt or an implicit scheme is the fix.
+pub const MAX_SUBSTEPS: usize = 10_000;
 
 /// D dt (1/dx^2 + alpha/dy^2).
 pub fn diffusion_number(dx: f64, dy: f64, d: f64, alpha: f64, dt: f64) -> f64 {
@@ -73,6 +76,9 @@ pub struct StabilityError {
     pub max_dt: f64,
     /// The coefficient behind the number (D, |v| or k; 0 for the combined number).
     pub coefficient: f64,
+    /// With `substep = on`: the sub-steps per step it would take (above [`MAX_SUBSTEPS`]);
+    /// 0 otherwise.
+    pub substeps_needed: f64,
 }
 
 impl std::error::Error for StabilityError {}
@@ -113,7 +119,16 @@ impl fmt::Display for StabilityError {
             self.dt,
             self.bound,
             s3(self.max_dt),
-        )
+        )?;
+        if self.substeps_needed > 0.0 {
+            write!(
+                f,
+                " (`substep = on` would take {} sub-steps per step, more than the {MAX_SUBSTEPS} \
+                 it allows)",
+                s3(self.substeps_needed)
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -175,13 +190,18 @@ pub fn check(
                     dt,
                     max_dt: dt / ratio,
                     coefficient,
+                    substeps_needed: 0.0,
                 });
             }
         }
     }
     match first {
         None => Ok(1),
-        Some(e) if !substep || !worst.is_finite() => Err(e),
+        Some(e) if !substep => Err(e),
+        Some(e) if !(worst.ceil() <= MAX_SUBSTEPS as f64) => Err(StabilityError {
+            substeps_needed: worst.ceil(),
+            ..e
+        }),
         Some(_) => Ok(worst.ceil() as usize),
     }
 }

@@ -314,18 +314,38 @@ fn nice_spacing(width: f64, h: f64) -> (f64, u64) {
 
 /// A number as a person would write it: the fewest significant digits that give it back to
 /// within rounding noise (a relative 1e-12), so that 1000.2500000000001 shows as 1000.25 and
-/// 3 x 0.3 as 0.9.
+/// 3 x 0.3 as 0.9; in exponent form (1e200, 2.5e-7) outside 1e-5 .. 1e9, where the plain
+/// form would be a long run of zeros.
 pub fn short(x: f64) -> String {
     if !x.is_finite() || x == 0.0 {
         return format!("{x}");
     }
+    let plain = (1e-5..1e9).contains(&x.abs());
     for d in 1..17 {
         let r: f64 = format!("{x:.*e}", d - 1).parse().unwrap_or(x);
         if (r - x).abs() <= 1e-12 * x.abs() {
-            return format!("{r}");
+            return if plain {
+                format!("{r}")
+            } else {
+                format!("{r:e}")
+            };
         }
     }
-    format!("{x}")
+    if plain {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The largest divisor of `n` that is at most `k`, among the million candidates below k (else
+/// 1): a suggestion, not worth a long search.
+fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
+    (1..=k.min(n))
+        .rev()
+        .take(1_000_000)
+        .find(|d| n % d == 0)
+        .unwrap_or(1)
 }
 
 /// An optional centre coordinate of a generated tissue (an argument not given is NaN): 0 by
@@ -1929,6 +1949,50 @@ impl<'a> Checker<'a> {
                     );
                     return None;
                 }
+                let n = ratio.round();
+                let max = crate::chemistry::stability::MAX_SUBSTEPS as f64;
+                if c < dt && n > max {
+                    self.report(
+                        err(
+                            "pm::out-of-range",
+                            format!(
+                                "chemistry_dt = {} would take {} chemistry steps per mechanics step, more than the {max} allowed",
+                                short(c),
+                                short(n)
+                            ),
+                        )
+                        .at(set.value.span, "here")
+                        .help(format!(
+                            "make the mechanics' dt smaller instead, or use a chemistry_dt of at least {}",
+                            short(dt / max)
+                        )),
+                    );
+                    return None;
+                }
+                // Frames must show the chemistry at their own time, not at its last step
+                // before: the chemistry's interval must divide the frames'.
+                let t = time?;
+                if c > dt && (n > t.every as f64 || t.every % n as u64 != 0) {
+                    self.report(
+                        err(
+                            "pm::conflict",
+                            format!(
+                                "chemistry_dt = {} (once every {} steps) does not divide the time between frames, {} steps of dt = {}: frames would show the chemistry of an earlier time",
+                                short(c),
+                                short(n),
+                                t.every,
+                                short(dt)
+                            ),
+                        )
+                        .at(set.value.span, "here")
+                        .help(format!(
+                            "use a chemistry_dt whose number of steps divides {}, e.g. `chemistry_dt = {}`",
+                            t.every,
+                            short(dt * largest_divisor_at_most(t.every, n as u64) as f64)
+                        )),
+                    );
+                    return None;
+                }
                 c
             }
             None => dt,
@@ -2091,6 +2155,21 @@ impl<'a> Checker<'a> {
                     );
                     return None;
                 }
+                // sigma^2 = ln(1 + cv^2) must be a number to draw from.
+                if !(1.0 + cv * cv).ln().is_finite() {
+                    bad(
+                        self,
+                        a[1].1,
+                        format!(
+                            "the coefficient of variation {} is too large to draw from: \
+                             sigma^2 = ln(1 + cv^2) overflows",
+                            short(cv)
+                        ),
+                        "cv = standard deviation / mean; values above 10 already put almost \
+                         every draw near zero",
+                    );
+                    return None;
+                }
                 let max = if a[2].0.is_nan() {
                     diffusivity.then_some(2.0 * mean)
                 } else {
@@ -2165,6 +2244,25 @@ impl<'a> Checker<'a> {
                                 short(mean)
                             ),
                             "use an upper bound at or above the mean",
+                        );
+                        return None;
+                    }
+                    // Two bounds around the mean: draws outside are redrawn, so a window
+                    // much narrower than sd would take ever more draws (and with a window
+                    // of 1e-300 sd, forever). Half-widths of at least sd / 1000 keep at
+                    // least about 1 draw in 2,500.
+                    (Some(lo), Some(hi)) if (mean - lo).max(hi - mean) < 1e-3 * sd => {
+                        bad(
+                            self,
+                            call.span,
+                            format!(
+                                "the bounds {} .. {} are too narrow for sd = {}: almost every \
+                                 draw would be rejected",
+                                short(lo),
+                                short(hi),
+                                short(sd)
+                            ),
+                            "use a smaller sd, or bounds at least sd / 1000 from the mean",
                         );
                         return None;
                     }

@@ -392,7 +392,12 @@ pub fn remove_vanished(t: &mut Tissue, params: &MechParams) -> usize {
 /// [`remove_vanished`] given the current area of every cell.
 pub fn remove_vanished_with_areas(t: &mut Tissue, areas: &[f64], params: &MechParams) -> usize {
     assert_eq!(areas.len(), t.cell_count());
-    let keeps = |p: usize| t.rigid[p] || (t.range(p).len() >= 3 && areas[p] >= params.min_area);
+    // A cell whose area is not a number has not vanished but blown up: it stays, so that the
+    // engine's check reports it instead of the run going on without it.
+    let keeps = |p: usize| {
+        t.rigid[p]
+            || (t.range(p).len() >= 3 && (areas[p] >= params.min_area || !areas[p].is_finite()))
+    };
     if (0..t.cell_count()).all(keeps) {
         return 0;
     }
@@ -405,6 +410,20 @@ pub fn remove_vanished_with_areas(t: &mut Tissue, areas: &[f64], params: &MechPa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cell_whose_area_is_not_a_number_is_not_removed() {
+        let mut t = Tissue::new();
+        t.push_cell(&[0.0, 1.0, 1.0, 0.0], &[0.0, 0.0, 1.0, 1.0], 0, 0.0);
+        t.push_cell(&[2.0, 3.0, 3.0, 2.0], &[0.0, 0.0, 1.0, 1.0], 0, 0.0);
+        t.push_cell(&[4.0, 5.0, 5.0, 4.0], &[0.0, 0.0, 1.0, 1.0], 0, 0.0);
+        let params = MechParams::default();
+        // The blown-up cells stay for the engine's check; the inverted one goes.
+        let removed = remove_vanished_with_areas(&mut t, &[f64::NAN, -1.0, f64::INFINITY], &params);
+        assert_eq!(removed, 1);
+        assert_eq!(t.cell_count(), 2);
+        assert_eq!(t.x[t.range(1).start], 4.0);
+    }
 
     #[test]
     fn remesh_splits_long_edges_and_keeps_rest_perimeter() {

@@ -71,7 +71,7 @@ pub struct NumericalFailure {
 impl std::fmt::Display for NumericalFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.value {
-            Some(v) => write!(f, "{} is {v}", self.quantity)?,
+            Some(v) => write!(f, "{} is {}", self.quantity, readable(v))?,
             None => write!(f, "{}", self.quantity)?,
         }
         write!(
@@ -85,6 +85,37 @@ impl std::fmt::Display for NumericalFailure {
 }
 
 impl std::error::Error for NumericalFailure {}
+
+/// An edge this many times lmax after a step is a blow-up (see `check_tissue`).
+const BLOWN_UP_EDGE: f64 = 100.0;
+
+/// The longest edge of the tissue: its squared length, cell and first vertex (the first such on a
+/// tie, so the report does not depend on the thread count).
+fn longest_edge(t: &Tissue) -> Option<(f64, usize, usize)> {
+    use rayon::prelude::*;
+    (0..t.cell_count())
+        .into_par_iter()
+        .with_min_len(64)
+        .filter_map(|p| {
+            let r = t.range(p);
+            let (x, y) = (&t.x[r.clone()], &t.y[r]);
+            let n = x.len();
+            (0..n)
+                .map(|i| {
+                    let j = if i + 1 == n { 0 } else { i + 1 };
+                    let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                    (dx * dx + dy * dy, p, i)
+                })
+                .reduce(|a, b| if b.0 > a.0 { b } else { a })
+        })
+        .reduce_with(|a, b| {
+            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                b
+            } else {
+                a
+            }
+        })
+}
 
 /// Why an engine could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -452,6 +483,29 @@ impl Engine {
                 });
             }
         }
+        // Remeshing keeps every edge below lmax, so after one step an edge far longer means a
+        // vertex jumped: the mechanics blew up, and remeshing it would insert vertices
+        // without end.
+        let limit = BLOWN_UP_EDGE * self.mechanics.params.lmax;
+        if let Some((_, p, i)) = longest_edge(t).filter(|&(l2, _, _)| l2 > limit * limit) {
+            let r = t.range(p);
+            let (a, b) = (
+                r.start + i,
+                if i + 1 == r.len() {
+                    r.start
+                } else {
+                    r.start + i + 1
+                },
+            );
+            return Err(NumericalFailure {
+                quantity: format!("an edge's length (more than {BLOWN_UP_EDGE} x lmax)"),
+                // Not the squared length, which may overflow.
+                value: Some((t.x[b] - t.x[a]).hypot(t.y[b] - t.y[a])),
+                step: self.step,
+                time: self.time,
+                place: format!("at vertex {i} of cell {p} (birth id {})", t.birth_id[p]),
+            });
+        }
         Ok(())
     }
 
@@ -814,6 +868,15 @@ impl<'a> PairContext<'a> {
 }
 
 /// A time for people: at most 12 decimals, without the trailing zeros that step * dt leaves.
+/// A number as Rust prints it, or in exponent form where that would be a long run of digits.
+pub fn readable(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-6..1e12).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 pub fn tidy(t: f64) -> String {
     let s = format!("{t:.12}");
     let s = s.trim_end_matches('0').trim_end_matches('.');

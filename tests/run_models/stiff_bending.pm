@@ -1,0 +1,7 @@
+// Bending too stiff for dt: the cells turn inside out and the mechanics removes them (area
+// below min_area); the run finishes but must say so (tests/run.rs).
+model stiff_bending
+time { dt = 1e-4; end = 0.005; frames = 5 }
+domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }
+tissue { circle(radius: 1, vertices: 40) }
+mechanics { bending_stiffness = 1000 }
