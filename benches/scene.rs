@@ -8,8 +8,8 @@
 //! - `default_1000_steps`: steps 1,000 steps of the default scene (models/morphogen_growth.pm,
 //!   seed 1) from its state at t = 10.6 (60 cells, 2,679 vertices), saved in
 //!   `models/morphogen_growth_60_cells.ckpt` (`polymorph run models/morphogen_growth.pm
-//!   --end 10.6` writes it as the run folder's checkpoint.bin). Each sample starts from the saved
-//!   state.
+//!   --end 10.6` wrote it as the run folder's checkpoint.bin; see `support/default_scene.rs`).
+//!   Each sample starts from the saved state.
 //! - `hex_100k_10_steps`: 10 steps of a sheet of 100,000 hexagonal cells with the default
 //!   scene's two species on a 2048 x 2048 grid (`scale::model`, also used by
 //!   `cargo run --release --example scale`).

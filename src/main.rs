@@ -519,7 +519,23 @@ fn run_in_pool(args: RunArgs) -> i32 {
                 }
             };
             match serde_json::from_value::<Request>(json["request"].clone()) {
-                Ok(r) => (r, dir.clone()),
+                Ok(r) => {
+                    // The stored text is what runs: it must be the text the run started with.
+                    let hash = polymorph::sim::run::fnv1a64(r.model_text.as_bytes());
+                    if hash != r.model_hash {
+                        eprintln!(
+                            "error: cannot resume {}: {} is damaged: its model text has hash {hash}, not the stored model_hash {}",
+                            dir.display(),
+                            path.display(),
+                            r.model_hash
+                        );
+                        eprintln!(
+                            "  help: the model text was changed after the run started; restore it, or run the changed model as a new run with `polymorph run MODEL -o OTHER_DIR`"
+                        );
+                        return exit::INVALID;
+                    }
+                    (r, dir.clone())
+                }
                 Err(e) => {
                     eprintln!(
                         "error: cannot resume {}: {} has no valid request: {e}",
@@ -589,22 +605,47 @@ fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&name));
     let (mut folder, first) = if how.resume {
-        let r = match checkpoint::read(&dir.join("checkpoint.bin"), &mut engine) {
+        let path = dir.join("checkpoint.bin");
+        let r = match checkpoint::read(&path, &mut engine, &request.model_hash) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!(
-                    "error: cannot resume {}: {}: {e}",
+                    "error: cannot resume {}: {} {e}",
                     dir.display(),
-                    dir.join("checkpoint.bin").display()
+                    path.display()
                 );
-                return exit::IO;
+                // A file that is there but wrong is invalid input; one that cannot be read, I/O.
+                if let checkpoint::ReadError::Io(_) = e {
+                    eprintln!(
+                        "  help: a run folder that can be resumed holds the run.json and checkpoint.bin its run wrote"
+                    );
+                    return exit::IO;
+                }
+                eprintln!(
+                    "  help: the run cannot continue from this file; start it again with `polymorph run {} -o {} --force` and the --set, --seed, --end and --frames in run.json's request",
+                    request.model_path.display(),
+                    dir.display()
+                );
+                return exit::INVALID;
             }
         };
         match RunFolder::reopen(&dir, &engine, r.frame) {
             Ok(f) => (f, r.frame + 1),
             Err(e) => {
                 eprintln!("error: cannot resume: {e}");
-                return exit::IO;
+                return match e {
+                    polymorph::sim::output::FolderError::Io { source, .. }
+                        if source.kind() == std::io::ErrorKind::InvalidData =>
+                    {
+                        eprintln!(
+                            "  help: the folder's files do not match its checkpoint.bin; start the run again with `polymorph run {} -o {} --force`",
+                            request.model_path.display(),
+                            dir.display()
+                        );
+                        exit::INVALID
+                    }
+                    _ => exit::IO,
+                };
             }
         }
     } else {

@@ -4,22 +4,24 @@
 use polymorph::lang::check::{Options, check_file};
 use polymorph::sim::checkpoint;
 use polymorph::sim::engine::Engine;
+use polymorph::sim::run::{apply_time, fnv1a64};
 use std::path::Path;
 
-/// The saved state: `polymorph run models/morphogen_growth.pm --end 10.6` writes it as the run
-/// folder's checkpoint.bin (60 cells, 2,679 vertices).
+/// The saved state: `polymorph run models/morphogen_growth.pm --end 10.6` wrote it as the run
+/// folder's checkpoint.bin (60 cells, 2,679 vertices); converted to checkpoint format 2 (the
+/// model's hash and a checksum added, the same state bit for bit).
 pub const STATE: &str = "models/morphogen_growth_60_cells.ckpt";
 
-/// models/morphogen_growth.pm (seed 1, JIT kernels) restored to [`STATE`].
+/// models/morphogen_growth.pm (seed 1, JIT kernels, `--end 10.6`) restored to [`STATE`].
 pub fn default_scene() -> Engine {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (_, checked) = check_file(
-        &root.join("models/morphogen_growth.pm"),
-        &Options::default(),
-    )
-    .expect("the default scene reads");
-    let ir = checked.ir.expect("the default scene checks");
+    let model = root.join("models/morphogen_growth.pm");
+    let (text, checked) = check_file(&model, &Options::default()).expect("the default scene reads");
+    let mut ir = checked.ir.expect("the default scene checks");
+    // The run that wrote the state ended at 10.6: its step is within that run's plan.
+    apply_time(&mut ir.time, Some(10.6), None).expect("10.6 is a whole number of steps");
     let mut e = Engine::new(ir, 1, true).expect("the default scene sets up");
-    checkpoint::read(&root.join(STATE), &mut e).expect("the saved 60-cell state restores");
+    checkpoint::read(&root.join(STATE), &mut e, &fnv1a64(text.as_bytes()))
+        .expect("the saved 60-cell state restores");
     e
 }

@@ -95,14 +95,16 @@ impl RunFolder {
         let text = std::fs::read_to_string(dir.join("summary.csv"))
             .map_err(io_err(&dir.join("summary.csv")))?;
         let rows: Vec<&str> = text.lines().collect();
-        if rows.len() < frame as usize + 2 {
+        // The header and frames 0..=frame; checked, since the frame comes from a file.
+        let need = usize::try_from(frame).ok().and_then(|f| f.checked_add(2));
+        if need.is_none_or(|n| rows.len() < n) {
             return Err(FolderError::Io {
                 path: dir.join("summary.csv").display().to_string(),
                 source: io::Error::new(
                     io::ErrorKind::InvalidData,
                     format!(
                         "it has fewer rows than the checkpoint's {} frames",
-                        frame + 1
+                        frame.saturating_add(1)
                     ),
                 ),
             });

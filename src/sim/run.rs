@@ -21,13 +21,19 @@ pub struct Request {
     pub jit: bool,
 }
 
+/// FNV-1a 64 of `bytes`, in hex (run.json's model hash).
 pub fn fnv1a64(bytes: &[u8]) -> String {
+    format!("{:016x}", fnv1a64_bits(bytes))
+}
+
+/// FNV-1a 64 of `bytes` (also the checkpoint's checksum).
+pub fn fnv1a64_bits(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
-    format!("{h:016x}")
+    h
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -64,7 +70,7 @@ pub fn run(
     };
     manifest(engine, "running")?;
     if first_frame == 0 {
-        frame(engine, folder, 0)?;
+        frame(engine, folder, request, 0)?;
         progress(engine, 0)?;
     }
     while engine.step < steps {
@@ -74,7 +80,7 @@ pub fn run(
         }
         if engine.step % every == 0 {
             let k = engine.step / every;
-            frame(engine, folder, k)?;
+            frame(engine, folder, request, k)?;
             manifest(engine, "running")?;
             progress(engine, k)?;
         }
@@ -86,10 +92,11 @@ pub fn run(
     Ok(())
 }
 
-fn frame(engine: &mut Engine, folder: &mut RunFolder, k: u64) -> io::Result<()> {
+fn frame(engine: &mut Engine, folder: &mut RunFolder, request: &Request, k: u64) -> io::Result<()> {
     let clock = Instant::now();
     folder.write_frame(engine, k)?;
-    checkpoint::write(&folder.dir.join("checkpoint.bin"), engine, k)?;
+    let path = folder.dir.join("checkpoint.bin");
+    checkpoint::write(&path, engine, k, &request.model_hash)?;
     engine.timers.output += clock.elapsed();
     Ok(())
 }
