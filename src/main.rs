@@ -971,8 +971,13 @@ fn cmd_sweep(args: SweepArgs) -> i32 {
 fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
     use polymorph::sweep::{Error, local, plan, slurm, spec, task};
     let usage = |m: String| Error::new(exit::USAGE, m);
-    if args.threads_per_run == Some(0) {
-        return Err(usage("--threads-per-run must be at least 1".into()));
+    if let Some(t) = args.threads_per_run
+        && !(1..=plan::MAX_THREADS_PER_RUN).contains(&t)
+    {
+        return Err(usage(format!(
+            "--threads-per-run {t}: give 1 to {} threads",
+            plan::MAX_THREADS_PER_RUN
+        )));
     }
     if args.jobs == Some(0) {
         return Err(usage("--jobs must be at least 1".into()));

@@ -538,3 +538,83 @@ fn collect_reports_failed_running_and_missing_runs() {
     );
     drop(lock);
 }
+
+/// Plans a 2-run sweep of colony.pm in `dir` without running it (`--emit slurm`).
+fn plan_only(dir: &Path) {
+    sweep(dir, &["--vary", "k=1,2", "--emit", "slurm"]);
+}
+
+#[test]
+fn a_damaged_sweep_json_is_refused_naming_the_file_and_field() {
+    let dir = scratch("damaged");
+    plan_only(&dir);
+    let path = dir.join("sweep.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for (field, value, says) in [
+        (
+            "threads_per_run",
+            serde_json::json!(0),
+            "`threads_per_run` is 0",
+        ),
+        (
+            "threads_per_run",
+            serde_json::json!(1u64 << 40),
+            "`threads_per_run` is 1099511627776",
+        ),
+        ("replicates", serde_json::json!(0), "`replicates` is 0"),
+        ("runs", serde_json::json!([]), "`runs` lists 0 runs"),
+        ("frames", serde_json::json!(0), "`frames` is 0"),
+        ("end", serde_json::json!(-1.0), "`end` is -1"),
+    ] {
+        let mut json = good.clone();
+        json[field] = value;
+        std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+        // --jobs does not avoid the check (it used to divide by threads_per_run anyway).
+        for args in [
+            vec!["sweep", "--resume", s(&dir), "--jobs", "1"],
+            vec!["sweep", "--resume", s(&dir), "--emit", "slurm"],
+            vec!["sweep-task", s(&dir), "0"],
+            vec!["collect", s(&dir)],
+        ] {
+            let o = polymorph(&args);
+            let e = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{field} {args:?}: {e}");
+            assert!(
+                e.starts_with(&format!("error: {} is damaged: {says}", path.display())),
+                "{field} {args:?}: {e}"
+            );
+            assert!(e.contains("\n  help: "), "{field} {args:?}: {e}");
+        }
+    }
+    assert!(!dir.join("run_0000").exists(), "nothing ran");
+    // A replicate past `replicates`.
+    let mut json = good.clone();
+    json["runs"][1]["replicate"] = 5.into();
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    let o = polymorph(&["collect", s(&dir)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("`runs` gives run 1 replicate 5, but `replicates` is 1"),
+        "{}",
+        stderr(&o)
+    );
+    // The command line has the same bounds, so that a planned sweep always reads back.
+    let m = model("colony.pm");
+    let other = scratch("damaged-cli");
+    for t in ["0", "100000"] {
+        let o = polymorph(&[
+            "sweep",
+            s(&m),
+            "--vary",
+            "k=1",
+            "--threads-per-run",
+            t,
+            "-o",
+            s(&other),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{t}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--threads-per-run"), "{}", stderr(&o));
+    }
+    assert!(!other.exists());
+}

@@ -100,6 +100,10 @@ pub fn run_name(id: usize) -> String {
 /// COUNT rather than a plan.
 pub const MAX_RUNS: usize = 1_000_000;
 
+/// The most threads one run of a sweep asks for: more than any machine's cores, and a typo
+/// (or a damaged `sweep.json`) rather than a plan.
+pub const MAX_THREADS_PER_RUN: usize = 4096;
+
 impl Manifest {
     /// Plans the sweep of the model at `path` (text `text`, checked as `ir` with the `--set`
     /// values): the names are checked against the model's params, not yet the values.
@@ -358,7 +362,62 @@ impl Manifest {
                 ),
             ));
         }
+        m.check_fields(&path)?;
         Ok(m)
+    }
+
+    /// The fields that later code divides by, counts with or indexes by: a manifest from disk
+    /// may have been edited, and a bad one must stop here rather than panic or run wrongly.
+    fn check_fields(&self, path: &Path) -> Result<(), Error> {
+        let bad = |field: &str, what: String| {
+            Error::new(
+                exit::INVALID,
+                format!("{} is damaged: `{field}` {what}", path.display()),
+            )
+            .help(format!(
+                "set `{field}` back to what the sweep was planned with, or plan the sweep again with `polymorph sweep MODEL ... --force`"
+            ))
+        };
+        if !(1..=MAX_THREADS_PER_RUN).contains(&self.threads_per_run) {
+            return Err(bad(
+                "threads_per_run",
+                format!(
+                    "is {}; it must be 1 to {MAX_THREADS_PER_RUN}",
+                    self.threads_per_run
+                ),
+            ));
+        }
+        if self.replicates == 0 {
+            return Err(bad("replicates", "is 0; it must be at least 1".into()));
+        }
+        if self.runs.is_empty() || self.runs.len() > MAX_RUNS {
+            return Err(bad(
+                "runs",
+                format!(
+                    "lists {} runs; a sweep has 1 to {MAX_RUNS}",
+                    self.runs.len()
+                ),
+            ));
+        }
+        if let Some(r) = self.runs.iter().find(|r| r.replicate >= self.replicates) {
+            return Err(bad(
+                "runs",
+                format!(
+                    "gives run {} replicate {}, but `replicates` is {}",
+                    r.id, r.replicate, self.replicates
+                ),
+            ));
+        }
+        if let Some(v) = self.vary.iter().find(|v| v.values.is_empty()) {
+            return Err(bad("vary", format!("gives `{}` no values", v.name)));
+        }
+        if let Some(end) = self.end.filter(|e| !(e.is_finite() && *e > 0.0)) {
+            return Err(bad("end", format!("is {end}; it must be a positive time")));
+        }
+        if self.frames == Some(0) {
+            return Err(bad("frames", "is 0; it must be at least 1".into()));
+        }
+        Ok(())
     }
 }
 

@@ -228,7 +228,9 @@ pub fn run_task(
     } else {
         Action::Fresh
     };
-    let attempts = Status::read(&rd).map_or(0, |s| s.attempts) + 1;
+    let attempts = Status::read(&rd)
+        .map_or(0, |s| s.attempts)
+        .saturating_add(1);
     let mut t = new_status(attempts);
     write_status(&rd, &t)?;
     eprintln!(
