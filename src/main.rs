@@ -996,11 +996,12 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
         Some(dir) => (dir.clone(), plan::Manifest::read(dir)?),
         None => {
             let model = args.model.clone().expect("clap requires MODEL");
-            let vary = args
-                .vary
-                .iter()
-                .map(|v| spec::parse(v))
-                .collect::<Result<Vec<_>, _>>()?;
+            // The size is checked after each --vary, before the next one's values are made.
+            let mut vary = Vec::new();
+            for v in &args.vary {
+                vary.push(spec::parse(v)?);
+                plan::check_size(&vary, args.replicates.max(1))?;
+            }
             // Its diagnostics are printed already.
             let (text, ir) = match load_model(&model, None, &args.set) {
                 Ok(x) => x,

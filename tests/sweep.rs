@@ -618,3 +618,65 @@ fn a_damaged_sweep_json_is_refused_naming_the_file_and_field() {
     }
     assert!(!other.exists());
 }
+
+/// `polymorph sweep colony.pm ARGS -o DIR`: the exit code and standard error.
+fn sweep_fails(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let m = model("colony.pm");
+    let mut all = vec!["sweep", s(&m), "-o", s(dir)];
+    all.extend(args);
+    let o = polymorph(&all);
+    (o.status.code(), stderr(&o))
+}
+
+#[test]
+fn a_huge_count_is_refused_before_its_values_are_made_and_counts_take_exponents() {
+    let dir = scratch("huge");
+    for (args, says) in [
+        (
+            vec!["--vary", "k=0:1:1000000000000"],
+            "--vary k=0:1:1000000000000: the COUNT 1000000000000 is more than the 1000000 runs one sweep plans",
+        ),
+        (
+            vec!["--vary", "k=log:1:2:1e300"],
+            "the COUNT 1e300 is more than",
+        ),
+        (
+            vec!["--vary", "k=0:1:1000", "--vary", "g=1:2:1e4"],
+            "this sweep would be 10000000 runs, more than the 1000000 one sweep plans",
+        ),
+        (
+            vec!["--vary", "k=0:1:1e6", "--replicates", "4294967295"],
+            "this sweep would be 4294967295000000 runs",
+        ),
+        (
+            vec!["--vary", "k=0:1:2.5e0"],
+            "the COUNT `2.5e0` is not a whole number",
+        ),
+    ] {
+        let (code, e) = sweep_fails(&dir, &args);
+        assert_eq!(code, Some(2), "{args:?}: {e}");
+        let lines: Vec<&str> = e.lines().collect();
+        assert_eq!(lines.len(), 2, "{args:?}: {e}");
+        assert!(
+            lines[0].starts_with("error: ") && lines[0].contains(says),
+            "{args:?}: {e}"
+        );
+        assert!(lines[1].starts_with("  help: "), "{args:?}: {e}");
+        assert!(!dir.exists(), "{args:?}: nothing is written");
+    }
+    // A COUNT in exponent notation that is a whole number is that many values.
+    sweep(
+        &dir,
+        &[
+            "--vary",
+            "k=0:1:1e1",
+            "--vary",
+            "g=1:2:2E0",
+            "--emit",
+            "slurm",
+        ],
+    );
+    let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 20, "{table}");
+    assert!(table.lines().any(|l| l.starts_with("19,1,2,")), "{table}");
+}

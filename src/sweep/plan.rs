@@ -104,6 +104,23 @@ pub const MAX_RUNS: usize = 1_000_000;
 /// (or a damaged `sweep.json`) rather than a plan.
 pub const MAX_THREADS_PER_RUN: usize = 4096;
 
+/// Refuses a sweep of more than [`MAX_RUNS`] runs; overflow-safe, so it may be called after
+/// each `--vary` is read, before the next one's values are made.
+pub fn check_size(vary: &[Vary], replicates: u32) -> Result<(), Error> {
+    let total = vary.iter().try_fold(replicates as u128, |n, v| {
+        n.checked_mul(v.values.len() as u128)
+    });
+    if total.is_some_and(|t| t <= MAX_RUNS as u128) {
+        return Ok(());
+    }
+    let total = total.map_or(format!("more than {}", u128::MAX), |t| t.to_string());
+    Err(Error::new(
+        exit::USAGE,
+        format!("this sweep would be {total} runs, more than the {MAX_RUNS} one sweep plans"),
+    )
+    .help("fewer values per --vary, fewer --replicates, or several sweeps"))
+}
+
 impl Manifest {
     /// Plans the sweep of the model at `path` (text `text`, checked as `ir` with the `--set`
     /// values): the names are checked against the model's params, not yet the values.
@@ -143,21 +160,9 @@ impl Manifest {
             )
             .help("--replicates 1 (the default) runs each point once"));
         }
-        let points: usize = settings
-            .vary
-            .iter()
-            .try_fold(1usize, |n, v| n.checked_mul(v.values.len()))
-            .unwrap_or(usize::MAX);
-        let total = points.saturating_mul(settings.replicates as usize);
-        if total > MAX_RUNS {
-            return Err(Error::new(
-                exit::USAGE,
-                format!(
-                    "this sweep would be {total} runs, more than the {MAX_RUNS} one sweep plans"
-                ),
-            )
-            .help("fewer values per --vary, fewer --replicates, or several sweeps"));
-        }
+        check_size(&settings.vary, settings.replicates)?;
+        let points: usize = settings.vary.iter().map(|v| v.values.len()).product();
+        let total = points * settings.replicates as usize;
         let mut runs = Vec::with_capacity(total);
         for p in 0..points {
             // Mixed radix, the last --vary fastest.
@@ -449,12 +454,12 @@ fn unknown_param(name: &str, spec: &str, model: &str, known: &[&str]) -> Error {
 pub fn check_points(m: &Manifest) -> Result<(), Error> {
     use crate::lang::check::{Options, check_source};
     let display = m.model.path.display().to_string();
-    let mut seen: Vec<&[f64]> = Vec::new();
+    // By bits, in a set: a million points must not be compared pairwise.
+    let mut seen = std::collections::HashSet::new();
     for run in &m.runs {
-        if seen.contains(&run.values.as_slice()) {
+        if !seen.insert(run.values.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()) {
             continue;
         }
-        seen.push(&run.values);
         let overrides = m.overrides(run);
         let sets: Vec<String> = overrides
             .iter()

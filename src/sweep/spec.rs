@@ -6,6 +6,8 @@
 //! points; computed range values are rounded to 12 significant digits, so `0:1:11` gives 0.3
 //! and not 0.30000000000000004.
 
+use super::plan::MAX_RUNS;
+
 /// One `--vary`: the param and its values, in order.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vary {
@@ -79,9 +81,11 @@ fn number(s: &str, what: &str) -> Result<f64, (String, String)> {
 
 fn list_values(spec: &str) -> Result<Vec<f64>, (String, String)> {
     let mut values: Vec<f64> = Vec::new();
+    // The bits seen so far (0 and -0 as one), so that a long list is not quadratic.
+    let mut seen = std::collections::HashSet::new();
     for (i, item) in spec.split(',').enumerate() {
         let v = number(item, &format!("value {} of the list", i + 1))?;
-        if values.contains(&v) {
+        if !seen.insert((v + 0.0).to_bits()) {
             return Err((
                 format!("lists {} twice", item.trim()),
                 "list each value once; --replicates N repeats every point with other seeds".into(),
@@ -112,24 +116,32 @@ fn range_values(name: &str, spec: &str, log: bool) -> Result<Vec<f64>, (String, 
     let start = number(parts[0], "START")?;
     let stop = number(parts[1], "STOP")?;
     let count_text = parts[2].trim();
-    let count: usize = match count_text.parse() {
-        Ok(n) => n,
-        Err(_) => {
+    // Read as a number so that `1e3` counts too; checked before anything is allocated.
+    let count = match count_text.parse::<f64>() {
+        Ok(n) if n.is_finite() && n.fract() == 0.0 => n,
+        _ => {
             return Err((
                 format!("the COUNT `{count_text}` is not a whole number"),
-                format!("the last part is how many values: {form}"),
+                format!("the last part is how many values, e.g. 10 or 1e3: {form}"),
             ));
         }
     };
-    if count < 2 {
+    if count < 2.0 {
         return Err((
             format!(
                 "a range of {count} value{} is not a range",
-                if count == 1 { "" } else { "s" }
+                if count == 1.0 { "" } else { "s" }
             ),
             "give COUNT >= 2, or write a single value as a list: k=0.5".into(),
         ));
     }
+    if count > MAX_RUNS as f64 {
+        return Err((
+            format!("the COUNT {count_text} is more than the {MAX_RUNS} runs one sweep plans"),
+            "use fewer values, or several sweeps".into(),
+        ));
+    }
+    let count = count as usize;
     if stop <= start {
         let prefix = if log { "log:" } else { "" };
         let mut help = if stop == start {
