@@ -982,9 +982,17 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
     if args.jobs == Some(0) {
         return Err(usage("--jobs must be at least 1".into()));
     }
-    if args.emit.is_some() {
-        slurm::check_time(&args.time)?;
-        slurm::check_mem(&args.mem)?;
+    // Everything that goes into the script is checked before anything is written.
+    let slurm_opts = args.emit.map(|_| slurm::Options {
+        time: args.time.clone(),
+        mem: args.mem.clone(),
+        partition: args.partition.clone(),
+        account: args.account.clone(),
+        max_running: args.jobs,
+        threads: 0,
+    });
+    if let Some(o) = &slurm_opts {
+        slurm::check_options(o)?;
     }
     let exe = std::env::current_exe().map_err(|e| {
         Error::new(
@@ -992,6 +1000,9 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
             format!("cannot find the polymorph binary to start runs with: {e}"),
         )
     })?;
+    if args.emit.is_some() {
+        slurm::plain_path(&exe, "the polymorph binary")?;
+    }
     let (dir, manifest) = match &args.resume {
         Some(dir) => (dir.clone(), plan::Manifest::read(dir)?),
         None => {
@@ -1027,6 +1038,10 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
                 .out
                 .clone()
                 .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", ir.name)));
+            if args.emit.is_some() {
+                let abs = std::path::absolute(&dir).unwrap_or(dir.clone());
+                slurm::plain_path(&abs, "the sweep folder")?;
+            }
             plan::prepare_folder(&dir, args.force)?;
             m.write(&dir)?;
             (dir, m)
@@ -1063,15 +1078,8 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
         }
     }
     let threads = args.threads_per_run.unwrap_or(manifest.threads_per_run);
-    if args.emit.is_some() {
-        let opts = slurm::Options {
-            time: args.time.clone(),
-            mem: args.mem.clone(),
-            partition: args.partition.clone(),
-            account: args.account.clone(),
-            max_running: args.jobs,
-            threads,
-        };
+    if let Some(opts) = slurm_opts {
+        let opts = slurm::Options { threads, ..opts };
         if todo.is_empty() {
             eprintln!("every run is finished or running: no script written");
             return Ok(exit::OK);

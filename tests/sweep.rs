@@ -680,3 +680,113 @@ fn a_huge_count_is_refused_before_its_values_are_made_and_counts_take_exponents(
     assert_eq!(table.lines().count(), 1 + 20, "{table}");
     assert!(table.lines().any(|l| l.starts_with("19,1,2,")), "{table}");
 }
+
+#[test]
+fn slurm_options_and_paths_that_the_script_cannot_carry_are_refused_before_anything_is_written() {
+    let dir = scratch("inject");
+    for (args, says) in [
+        (
+            vec!["--partition", "short\ntouch /tmp/pwned"],
+            "error: --partition short\\ntouch /tmp/pwned: a newline is not allowed in a SLURM partition name",
+        ),
+        (
+            vec!["--account", "a b;c"],
+            "error: --account a b;c: a space is not allowed in a SLURM account name",
+        ),
+        (
+            vec!["--account", "a;c"],
+            "error: --account a;c: `;` is not allowed in a SLURM account name",
+        ),
+        (
+            vec!["--partition", "short#x"],
+            "error: --partition short#x: `#` is not allowed",
+        ),
+        (vec!["--partition", ""], "error: --partition is empty"),
+        (
+            vec!["--partition", "a\u{1b}[2J"],
+            "the character '\\u{1b}' is not allowed",
+        ),
+        (
+            vec!["--time", "01:00:00\n#SBATCH --x"],
+            "error: --time 01:00:00\\n#SBATCH --x: not a SLURM time limit",
+        ),
+    ] {
+        let mut all = vec!["--vary", "k=1,2", "--emit", "slurm"];
+        all.extend(&args);
+        let (code, e) = sweep_fails(&dir, &all);
+        assert_eq!(code, Some(2), "{args:?}: {e}");
+        let lines: Vec<&str> = e.lines().collect();
+        assert_eq!(
+            lines.len(),
+            2,
+            "{args:?}: one error line and a help line: {e}"
+        );
+        assert!(lines[0].contains(says), "{args:?}: {e}");
+        assert!(lines[1].starts_with("  help: "), "{args:?}: {e}");
+        assert!(!dir.exists(), "{args:?}: nothing is written");
+    }
+    // Folders the #SBATCH lines or the quoted command cannot carry: refused up front too.
+    for name in ["with space", "with'quote", "with#hash"] {
+        let bad = scratch(name);
+        let (code, e) = sweep_fails(&bad, &["--vary", "k=1,2", "--emit", "slurm"]);
+        assert_eq!(code, Some(2), "{name}: {e}");
+        assert!(
+            e.starts_with("error: the sweep folder ") && e.contains("cannot carry"),
+            "{name}: {e}"
+        );
+        assert!(!bad.exists(), "{name}: nothing is written");
+    }
+    // What SLURM takes passes as it is.
+    sweep(
+        &dir,
+        &[
+            "--vary",
+            "k=1,2",
+            "--emit",
+            "slurm",
+            "--partition",
+            "short,long-2",
+            "--account",
+            "proj_4.x@site",
+        ],
+    );
+    let script = std::fs::read_to_string(dir.join("sweep.sbatch")).unwrap();
+    assert!(
+        script.contains("\n#SBATCH --partition=short,long-2\n"),
+        "{script}"
+    );
+    assert!(
+        script.contains("\n#SBATCH --account=proj_4.x@site\n"),
+        "{script}"
+    );
+    // A model without a `model` line is named after its file, which may hold anything: the
+    // job name keeps to what SLURM takes.
+    let folder = scratch("odd-model");
+    std::fs::create_dir_all(&folder).unwrap();
+    let text = std::fs::read_to_string(model("colony.pm")).unwrap();
+    let odd = folder.join("a;b c\nd.pm");
+    std::fs::write(&odd, text.replace("model colony\n", "")).unwrap();
+    let out = folder.join("out");
+    let o = polymorph(&[
+        "sweep",
+        s(&odd),
+        "--vary",
+        "k=1,2",
+        "--emit",
+        "slurm",
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let script = std::fs::read_to_string(out.join("sweep.sbatch")).unwrap();
+    assert!(
+        script.contains("\n#SBATCH --job-name=pm-a_b_c_d\n"),
+        "{script}"
+    );
+    assert!(
+        script
+            .lines()
+            .all(|l| l.is_empty() || l.starts_with('#') || l.starts_with("exec ")),
+        "every line a comment, an #SBATCH line or the command:\n{script}"
+    );
+}

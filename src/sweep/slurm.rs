@@ -30,8 +30,11 @@ pub struct Options {
 /// Checks a SLURM time limit: `MM`, `MM:SS`, `HH:MM:SS`, `D-HH`, `D-HH:MM` or `D-HH:MM:SS`.
 pub fn check_time(t: &str) -> Result<(), Error> {
     let bad = || {
-        Error::new(exit::USAGE, format!("--time {t}: not a SLURM time limit"))
-            .help("write MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS, e.g. --time 02:30:00")
+        Error::new(
+            exit::USAGE,
+            format!("--time {}: not a SLURM time limit", t.escape_debug()),
+        )
+        .help("write MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS, e.g. --time 02:30:00")
     };
     let digits = |s: &str| !s.is_empty() && s.len() <= 4 && s.bytes().all(|b| b.is_ascii_digit());
     let (days, rest) = match t.split_once('-') {
@@ -54,13 +57,91 @@ pub fn check_mem(m: &str) -> Result<(), Error> {
     let digits = m.trim_end_matches(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't']);
     let unit = m.len() - digits.len();
     if digits.is_empty() || unit > 1 || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return Err(
-            Error::new(exit::USAGE, format!("--mem {m}: not a SLURM memory size")).help(
-                "write a whole number with K, M, G or T, e.g. --mem 2G (megabytes without a unit)",
-            ),
-        );
+        return Err(Error::new(
+            exit::USAGE,
+            format!("--mem {}: not a SLURM memory size", m.escape_debug()),
+        )
+        .help("write a whole number with K, M, G or T, e.g. --mem 2G (megabytes without a unit)"));
     }
     Ok(())
+}
+
+/// Checks a value that goes into an `#SBATCH` line as it is: a newline would end the line
+/// (and start a shell command), whitespace or `#` would end the value, so only letters,
+/// digits, `_ - .` and `extra` pass.
+fn check_name(option: &str, noun: &str, value: &str, extra: &str, help: &str) -> Result<(), Error> {
+    let shown = value.escape_debug();
+    if value.is_empty() {
+        return Err(Error::new(exit::USAGE, format!("{option} is empty")).help(help.to_string()));
+    }
+    if let Some(c) = value
+        .chars()
+        .find(|&c| !(c.is_ascii_alphanumeric() || "_-.".contains(c) || extra.contains(c)))
+    {
+        let what = match c {
+            '\n' => "a newline".to_string(),
+            ' ' => "a space".to_string(),
+            c if c.is_whitespace() || c.is_control() => format!("the character {c:?}"),
+            c => format!("`{c}`"),
+        };
+        return Err(Error::new(
+            exit::USAGE,
+            format!("{option} {shown}: {what} is not allowed in a SLURM {noun}"),
+        )
+        .help(help.to_string()));
+    }
+    Ok(())
+}
+
+/// Checks `--partition`: SLURM partition names, several separated by `,`.
+pub fn check_partition(p: &str) -> Result<(), Error> {
+    check_name(
+        "--partition",
+        "partition name",
+        p,
+        ",",
+        "a partition name is letters, digits, `_`, `-` and `.`; several are separated by `,`, e.g. --partition short,long",
+    )
+}
+
+/// Checks `--account`: a SLURM account name.
+pub fn check_account(a: &str) -> Result<(), Error> {
+    check_name(
+        "--account",
+        "account name",
+        a,
+        "@",
+        "an account name is letters, digits, `_`, `-`, `.` and `@`, e.g. --account proj_42",
+    )
+}
+
+/// Checks every option that goes into the script as the user wrote it.
+pub fn check_options(opts: &Options) -> Result<(), Error> {
+    check_time(&opts.time)?;
+    check_mem(&opts.mem)?;
+    if let Some(p) = &opts.partition {
+        check_partition(p)?;
+    }
+    if let Some(a) = &opts.account {
+        check_account(a)?;
+    }
+    Ok(())
+}
+
+/// `pm-NAME`, with anything but letters, digits, `_ - .` made `_`: the model's name may be a
+/// file name (a model without a `model` line), which may hold anything.
+fn job_name(model: &str) -> String {
+    let name: String = model
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "_-.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("pm-{name}")
 }
 
 /// `0-3,7,9-11`: SLURM's `--array` list of `ids` (sorted).
@@ -82,8 +163,10 @@ pub fn array_list(ids: &[usize]) -> String {
     parts.join(",")
 }
 
-/// A path that `#SBATCH` lines and the shell take as it is.
-fn plain_path(p: &Path, what: &str) -> Result<String, Error> {
+/// A path that `#SBATCH` lines and the shell take as it is: sbatch reads `#` as the start of
+/// a comment, `%` as a pattern and `\` and quotes as escapes, and the script puts the path
+/// in single quotes.
+pub fn plain_path(p: &Path, what: &str) -> Result<String, Error> {
     let s = p.to_str().ok_or_else(|| {
         Error::new(
             exit::USAGE,
@@ -92,13 +175,16 @@ fn plain_path(p: &Path, what: &str) -> Result<String, Error> {
     })?;
     if let Some(c) = s
         .chars()
-        .find(|c| c.is_whitespace() || "%'\"\\$`".contains(*c))
+        .find(|c| c.is_whitespace() || c.is_control() || "%'\"\\$`#".contains(*c))
     {
         return Err(Error::new(
             exit::USAGE,
-            format!("{what} {s} holds {c:?}, which SLURM's #SBATCH lines cannot carry"),
+            format!(
+                "{what} {} holds {c:?}, which SLURM's #SBATCH lines cannot carry",
+                s.escape_debug()
+            ),
         )
-        .help("use a folder whose path has no spaces, quotes, `%`, `$` or backslashes"));
+        .help("use a folder whose path has no spaces, quotes, `#`, `%`, `$` or backslashes"));
     }
     Ok(s.to_string())
 }
@@ -111,9 +197,11 @@ pub fn script(
     ids: &[usize],
     opts: &Options,
 ) -> Result<String, Error> {
+    check_options(opts)?;
     let d = plain_path(dir, "the sweep folder")?;
     let x = plain_path(exe, "the polymorph binary")?;
-    let name = manifest.model.name.as_str();
+    let job = job_name(&manifest.model.name);
+    let name = &job[3..];
     let mut array = array_list(ids);
     if let Some(n) = opts.max_running {
         array.push_str(&format!("%{n}"));
@@ -140,7 +228,7 @@ pub fn script(
     s.push_str(&format!(
         "# Submit: sbatch {d}/{SCRIPT}   Then: polymorph collect {d}\n"
     ));
-    s.push_str(&format!("#SBATCH --job-name=pm-{name}\n"));
+    s.push_str(&format!("#SBATCH --job-name={job}\n"));
     s.push_str(&format!("#SBATCH --array={array}\n"));
     s.push_str("#SBATCH --ntasks=1\n");
     s.push_str(&format!("#SBATCH --cpus-per-task={}\n", opts.threads));
