@@ -1188,6 +1188,9 @@ fn cmd_collect(args: CollectArgs) -> i32 {
     if let Err(e) = collect::write(&out, &table.csv) {
         return sweep_error(e);
     }
+    for w in &table.warnings {
+        eprintln!("{w}");
+    }
     eprintln!("{}", collect::progress(&args.dir, &table.states));
     if out != std::path::Path::new("-") {
         let rows = table.csv.lines().count().saturating_sub(1);

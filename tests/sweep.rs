@@ -790,3 +790,87 @@ fn slurm_options_and_paths_that_the_script_cannot_carry_are_refused_before_anyth
         "every line a comment, an #SBATCH line or the command:\n{script}"
     );
 }
+
+#[test]
+fn collect_reports_a_run_with_a_malformed_summary_as_failed_and_keeps_its_columns_out() {
+    let dir = scratch("bad-summary");
+    sweep(&dir, &["--vary", "k=1,2,3,4,5", "--emit", "slurm"]);
+    let header = "t,cells,vertices,m_total,m_min,m_max,m_mean";
+    let good = format!("{header}\n0,4,16,1,0,1,0.5\n0.01,4,16,2,0,1,0.5\n");
+    for (id, summary) in [
+        (0, good.clone()),
+        (1, "garbage\n".to_string()),
+        (
+            2,
+            format!("{header}\n0,4,16,1,0,1,0.5\n0.01,4,16,x,0,1,0.5\n"),
+        ),
+        (
+            3,
+            good.replace(header, &format!("{header},extra"))
+                .replace(".5\n", ".5,7\n"),
+        ),
+        (4, format!("{header}\n0,4,16\n")),
+    ] {
+        let rd = dir.join(format!("run_{id:04}"));
+        std::fs::create_dir_all(&rd).unwrap();
+        std::fs::write(rd.join("run.json"), "{\"status\": \"finished\"}").unwrap();
+        std::fs::write(rd.join("summary.csv"), summary).unwrap();
+    }
+    let (table, report) = collect(&dir, &[]);
+    let t: Vec<&str> = table.lines().collect();
+    assert_eq!(
+        t[0],
+        format!("run_id,k,replicate,seed,status,exit_code,{header}"),
+        "no column of a damaged summary: {table}"
+    );
+    assert!(t[1].contains(",finished,0,0.01,4,16,2,0,1,0.5"), "{table}");
+    for row in &t[2..] {
+        assert!(
+            row.contains(",failed,,") && row.ends_with(",,,,,,,"),
+            "{table}"
+        );
+    }
+    let summary = |id: usize| {
+        dir.join(format!("run_{id:04}/summary.csv"))
+            .display()
+            .to_string()
+    };
+    for (id, says) in [
+        (
+            1,
+            "line 1: `garbage` is not a summary header (`t,cells,vertices,...`)".to_string(),
+        ),
+        (2, "line 3: `x` (m_total) is not a number".into()),
+        (
+            3,
+            format!("line 1: its columns `{header},extra` are not the other runs' `{header}`"),
+        ),
+        (4, "line 2: 3 values for the header's 7 columns".into()),
+    ] {
+        assert!(
+            report.contains(&format!(
+                "warning: {} {says}; run_{id:04} is reported as failed\n  help: delete ",
+                summary(id)
+            )),
+            "{id}: {report}"
+        );
+        assert!(
+            report.contains(&format!(
+                "  run_{id:04} failed (no exit code): its summary.csv {says}"
+            )),
+            "{id}: {report}"
+        );
+    }
+    let at = |id: usize| report.find(&format!("warning: {}", summary(id))).unwrap();
+    assert!(
+        at(1) < at(2) && at(2) < at(3) && at(3) < at(4),
+        "by run id: {report}"
+    );
+    assert!(
+        report.contains("5 runs: 1 finished, 0 running, 4 failed, 0 missing"),
+        "{report}"
+    );
+    // The frames table has the good run's frames only.
+    let (frames, _) = collect(&dir, &["--frames"]);
+    assert_eq!(frames.lines().count(), 1 + 2, "{frames}");
+}

@@ -14,10 +14,12 @@ use std::path::Path;
 pub const TABLE: &str = "collect.csv";
 pub const FRAMES_TABLE: &str = "collect_frames.csv";
 
-/// The table, and each run's state in id order.
+/// The table, each run's state in id order, and a warning per run whose `summary.csv` does
+/// not read back (that run is reported as failed).
 pub struct Collected {
     pub csv: String,
     pub states: Vec<State>,
+    pub warnings: Vec<String>,
 }
 
 struct Summary {
@@ -25,31 +27,142 @@ struct Summary {
     rows: Vec<Vec<String>>,
 }
 
-fn read_summary(path: &Path) -> Option<Summary> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut lines = text.lines();
-    let header = lines.next()?.split(',').map(str::to_string).collect();
-    let rows = lines
-        .filter(|l| !l.is_empty())
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    Some(Summary { header, rows })
+/// What is wrong with a `summary.csv`: the line (1 is the header) and what.
+struct Damage {
+    line: usize,
+    what: String,
+}
+
+/// The first columns of every `summary.csv` (src/sim/output.rs writes them).
+const FIRST_COLUMNS: [&str; 3] = ["t", "cells", "vertices"];
+
+/// Reads a run's `summary.csv`: `Ok(None)` if it has none yet, `Err` if it does not read back
+/// as the table a run writes (a header of names, then rows of as many numbers).
+fn read_summary(path: &Path) -> Result<Option<Summary>, Damage> {
+    let damage = |line: usize, what: String| Damage { line, what };
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(damage(0, format!("cannot be read: {e}"))),
+    };
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    let Some((_, first)) = lines.next() else {
+        return Err(damage(1, "is empty: it has no header".into()));
+    };
+    let header: Vec<String> = first.split(',').map(str::to_string).collect();
+    let named =
+        |h: &String| !h.is_empty() && h.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_');
+    if !header.starts_with(&FIRST_COLUMNS.map(String::from)) || !header.iter().all(named) {
+        return Err(damage(
+            1,
+            format!(
+                "`{}` is not a summary header (`{},...`)",
+                first.escape_debug(),
+                FIRST_COLUMNS.join(",")
+            ),
+        ));
+    }
+    if let Some(h) = header
+        .iter()
+        .enumerate()
+        .find_map(|(i, h)| header[..i].contains(h).then_some(h))
+    {
+        return Err(damage(1, format!("the header names `{h}` twice")));
+    }
+    let mut rows = Vec::new();
+    for (n, l) in lines {
+        if l.is_empty() {
+            continue;
+        }
+        let row: Vec<String> = l.split(',').map(str::to_string).collect();
+        if row.len() != header.len() {
+            return Err(damage(
+                n,
+                format!(
+                    "{} values for the header's {} columns",
+                    row.len(),
+                    header.len()
+                ),
+            ));
+        }
+        if let Some((h, v)) = header
+            .iter()
+            .zip(&row)
+            .find(|(_, v)| v.parse::<f64>().is_err())
+        {
+            return Err(damage(
+                n,
+                format!("`{}` ({h}) is not a number", v.escape_debug()),
+            ));
+        }
+        rows.push(row);
+    }
+    Ok(Some(Summary { header, rows }))
 }
 
 pub fn collect(dir: &Path, frames: bool) -> Result<Collected, Error> {
     let m = Manifest::read(dir)?;
-    let states: Vec<State> = (0..m.runs.len()).map(|id| state(dir, id)).collect();
-    let summaries: Vec<Option<Summary>> = (0..m.runs.len())
-        .map(|id| read_summary(&run_dir(dir, id).join("summary.csv")))
-        .collect();
-    // Every summary column, in the order they first appear (all runs of one model share
-    // them, unless a param changes which effects run).
-    let mut columns: Vec<String> = Vec::new();
-    for s in summaries.iter().flatten() {
-        for h in &s.header {
-            if !columns.contains(h) {
-                columns.push(h.clone());
+    let mut states: Vec<State> = (0..m.runs.len()).map(|id| state(dir, id)).collect();
+    let mut warnings = Vec::new();
+    let mut damaged = |id: usize, states: &mut Vec<State>, at: String, what: &str| {
+        let path = run_dir(dir, id).join("summary.csv");
+        warnings.push((id, format!(
+            "warning: {}{at} {what}; {} is reported as failed\n  help: delete {} and `polymorph sweep --resume {}` runs it again",
+            path.display(),
+            run_name(id),
+            run_dir(dir, id).display(),
+            dir.display()
+        )));
+        // A run that failed keeps its exit code; a finished one has none to show.
+        let exit_code = match &states[id] {
+            State::Failed { exit_code, .. } => *exit_code,
+            _ => None,
+        };
+        states[id] = State::Failed {
+            exit_code,
+            reason: format!("its summary.csv{at} {what}"),
+        };
+    };
+    let mut summaries: Vec<Option<Summary>> = Vec::with_capacity(m.runs.len());
+    for id in 0..m.runs.len() {
+        match read_summary(&run_dir(dir, id).join("summary.csv")) {
+            Ok(s) => summaries.push(s),
+            Err(d) => {
+                let at = if d.line == 0 {
+                    String::new()
+                } else {
+                    format!(" line {}:", d.line)
+                };
+                damaged(id, &mut states, at, &d.what);
+                summaries.push(None);
             }
+        }
+    }
+    // All runs of one sweep write the same columns (they depend on the model's species, cell
+    // types and tissue, not on params): a summary with others is not this sweep's. The
+    // columns are those most summaries have, the earliest run's on a tie.
+    let mut headers: Vec<(&Vec<String>, usize)> = Vec::new();
+    for s in summaries.iter().flatten() {
+        match headers.iter_mut().find(|(h, _)| **h == s.header) {
+            Some((_, n)) => *n += 1,
+            None => headers.push((&s.header, 1)),
+        }
+    }
+    let columns: Vec<String> = headers
+        .iter()
+        .rev()
+        .max_by_key(|(_, n)| *n)
+        .map(|(h, _)| (*h).clone())
+        .unwrap_or_default();
+    for id in 0..summaries.len() {
+        if summaries[id].as_ref().is_some_and(|s| s.header != columns) {
+            let what = format!(
+                "its columns `{}` are not the other runs' `{}`",
+                summaries[id].as_ref().expect("a summary").header.join(","),
+                columns.join(",")
+            );
+            damaged(id, &mut states, " line 1:".into(), &what);
+            summaries[id] = None;
         }
     }
     let mut csv = String::from("run_id");
@@ -118,7 +231,13 @@ pub fn collect(dir: &Path, frames: bool) -> Result<Collected, Error> {
             }
         }
     }
-    Ok(Collected { csv, states })
+    // By run id: header mismatches are found after the parse failures.
+    warnings.sort_by_key(|(id, _)| *id);
+    Ok(Collected {
+        csv,
+        states,
+        warnings: warnings.into_iter().map(|(_, w)| w).collect(),
+    })
 }
 
 /// `12 runs: 10 finished, 1 running, 1 failed, 0 missing`, then one line per failed run.
