@@ -176,6 +176,34 @@ fn unmutated_examples_pass_the_same_checks() {
 }
 
 #[test]
+fn long_operator_chains_are_refused_not_overflowed() {
+    // No brackets: chained operators alone make the tree deep. The checker, the lowering,
+    // the code generator and the interpreter all walk it recursively.
+    let body = "time { dt = 1e-4; end = 0.001; frames = 1 }\n\
+                domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }\ntissue { none }\n";
+    for chain in [
+        "1 + ".repeat(15_000) + "1",
+        "-".repeat(30_000) + "1",
+        "1 * ".repeat(5_000) + "1",
+    ] {
+        let src = format!("param p = {chain}\n{body}");
+        let checked = check_source(&src, Path::new("chain.pm"), &Options::default());
+        assert!(checked.has_errors());
+        let d = &checked.diagnostics[0];
+        assert_eq!(d.code, "pm::syntax");
+        assert!(
+            d.message.contains("more than the 1000 allowed"),
+            "{}",
+            d.message
+        );
+    }
+    // 999 additions are within the limit and check cleanly.
+    let src = format!("param p = {}1\n{body}", "1 + ".repeat(999));
+    let checked = check_source(&src, Path::new("chain.pm"), &Options::default());
+    assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+}
+
+#[test]
 fn deep_nesting_is_refused_not_overflowed() {
     let src = format!("param p = {}1{}", "(".repeat(100_000), ")".repeat(100_000));
     let checked = check_source(&src, Path::new("deep.pm"), &Options::default());

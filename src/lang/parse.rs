@@ -12,6 +12,14 @@ struct PmParser;
 
 /// Deeper nesting than this is refused before parsing, so that no input can exhaust the stack.
 const MAX_NESTING: usize = 64;
+/// The deepest expression the later stages (checker, lowering, code generation, interpreter)
+/// walk: they recurse, and chains of a few thousand operators overflow a thread's stack.
+pub const MAX_DEPTH: usize = 1000;
+
+thread_local! {
+    /// The depth and span of the deepest expression built so far by this parse.
+    static DEEPEST: std::cell::Cell<(usize, Span)> = std::cell::Cell::new((0, Span::new(0, 0)));
+}
 /// Bound on the parser's work, so that no input can make it run for long.
 const CALL_LIMIT: usize = 20_000_000;
 
@@ -56,6 +64,7 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
         name: None,
         items: Vec::new(),
     };
+    DEEPEST.with(|d| d.set((0, Span::new(0, 0))));
     for pair in file.into_inner() {
         match pair.as_rule() {
             Rule::model_decl => model.name = Some(ident(first(pair))),
@@ -68,6 +77,18 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
             }
             _ => model.items.push(item(pair)),
         }
+    }
+    let (depth, span) = DEEPEST.with(|d| d.get());
+    if depth > MAX_DEPTH {
+        return Err(Diagnostic::error(
+            "pm::syntax",
+            format!("an expression nested {depth} deep, more than the {MAX_DEPTH} allowed"),
+        )
+        .at(Span::new(span.start, span.start + 1), "this expression")
+        .help(
+            "each operator, call or `if` adds a level: split the expression into `param`s, or \
+             sum fewer terms in one expression",
+        ));
     }
     Ok(model)
 }
@@ -1199,53 +1220,73 @@ fn args(pair: Pair<Rule>) -> Vec<Arg> {
 }
 
 fn expr(pair: Pair<Rule>) -> Expr {
+    let (e, depth) = expr_at(pair);
+    DEEPEST.with(|d| {
+        if depth > d.get().0 {
+            d.set((depth, e.span));
+        }
+    });
+    e
+}
+
+/// An expression and its depth (the longest chain of operators, calls and `if`s from its top
+/// to a leaf), which later stages walk recursively.
+fn expr_at(pair: Pair<Rule>) -> (Expr, usize) {
     let span = span_of(&pair);
+    let node = |kind, span| Expr { kind, span };
     match pair.as_rule() {
-        Rule::expr | Rule::expr_no_block | Rule::primary | Rule::block => expr(first(pair)),
+        Rule::expr | Rule::expr_no_block | Rule::primary | Rule::block => expr_at(first(pair)),
         Rule::paren => {
-            let mut e = expr(first(pair));
+            let (mut e, d) = expr_at(first(pair));
             e.span = span;
-            e
+            (e, d)
         }
         Rule::if_expr => {
             let mut i = pair.into_inner();
-            let cond = expr(i.next().unwrap());
-            let then = expr(i.next().unwrap());
-            let other = expr(i.next().unwrap());
-            Expr {
-                kind: ExprKind::If(Box::new(cond), Box::new(then), Box::new(other)),
-                span,
-            }
+            let (cond, a) = expr_at(i.next().unwrap());
+            let (then, b) = expr_at(i.next().unwrap());
+            let (other, c) = expr_at(i.next().unwrap());
+            (
+                node(
+                    ExprKind::If(Box::new(cond), Box::new(then), Box::new(other)),
+                    span,
+                ),
+                1 + a.max(b).max(c),
+            )
         }
         Rule::or_expr | Rule::and_expr | Rule::cmp_expr | Rule::add_expr | Rule::mul_expr => {
             let mut i = pair.into_inner();
-            let mut lhs = expr(i.next().unwrap());
+            let (mut lhs, mut depth) = expr_at(i.next().unwrap());
             while let Some(op) = i.next() {
-                let rhs = expr(i.next().unwrap());
+                let (rhs, d) = expr_at(i.next().unwrap());
                 let op = binop(op.as_str());
                 let span = lhs.span.to(rhs.span);
-                lhs = Expr {
-                    kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
-                    span,
-                };
+                lhs = node(ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span);
+                depth = 1 + depth.max(d);
             }
-            lhs
+            (lhs, depth)
         }
         Rule::pow_expr => {
             let mut i = pair.into_inner();
-            let base = expr(i.next().unwrap());
+            let (base, a) = expr_at(i.next().unwrap());
             match (i.next(), i.next()) {
-                (Some(_), Some(rhs)) => Expr {
-                    kind: ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(expr(rhs))),
-                    span,
-                },
-                _ => base,
+                (Some(_), Some(rhs)) => {
+                    let (rhs, b) = expr_at(rhs);
+                    (
+                        node(
+                            ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(rhs)),
+                            span,
+                        ),
+                        1 + a.max(b),
+                    )
+                }
+                _ => (base, a),
             }
         }
         Rule::unary_expr => {
             let parts: Vec<Pair<Rule>> = pair.into_inner().collect();
             let (ops, operand) = parts.split_at(parts.len() - 1);
-            let mut e = expr(operand[0].clone());
+            let (mut e, mut depth) = expr_at(operand[0].clone());
             for op in ops.iter().rev() {
                 let op_span = span_of(op);
                 let op = if op.as_str() == "-" {
@@ -1257,36 +1298,40 @@ fn expr(pair: Pair<Rule>) -> Expr {
                     span: op_span.to(e.span),
                     kind: ExprKind::Unary(op, Box::new(e)),
                 };
+                depth += 1;
             }
-            e
+            (e, depth)
         }
         Rule::postfix_expr => {
             let mut i = pair.into_inner();
-            let mut e = expr(i.next().unwrap());
+            let (mut e, mut depth) = expr_at(i.next().unwrap());
             for m in i {
                 let field = ident(first(m));
                 let span = e.span.to(field.span);
-                e = Expr {
-                    kind: ExprKind::Member(Box::new(e), field),
-                    span,
-                };
+                e = node(ExprKind::Member(Box::new(e), field), span);
+                depth += 1;
             }
-            e
+            (e, depth)
         }
-        Rule::call => Expr {
-            kind: ExprKind::Call(call(pair)),
-            span,
-        },
-        Rule::ident => Expr {
-            kind: ExprKind::Name(ident(pair)),
-            span,
-        },
-        Rule::number => Expr {
+        Rule::call => {
+            // The arguments go through `expr`, which notes their depth in DEEPEST: collect
+            // theirs alone, then keep the larger of theirs and what was there before.
+            let before = DEEPEST.with(|d| d.replace((0, span)));
+            let c = call(pair);
+            let args = DEEPEST.with(|d| d.get());
+            DEEPEST.with(|d| d.set(if before.0 >= args.0 { before } else { args }));
+            (node(ExprKind::Call(c), span), 1 + args.0)
+        }
+        Rule::ident => (node(ExprKind::Name(ident(pair)), span), 1),
+        Rule::number => (
             // The grammar only admits decimal literals, which Rust parses (overflow gives inf,
             // which the checker reports).
-            kind: ExprKind::Number(pair.as_str().parse().unwrap_or(f64::INFINITY)),
-            span,
-        },
+            node(
+                ExprKind::Number(pair.as_str().parse().unwrap_or(f64::INFINITY)),
+                span,
+            ),
+            1,
+        ),
         r => unreachable!("unexpected expression rule {r:?}"),
     }
 }
