@@ -782,7 +782,7 @@ fn request_for(
     frames: Option<u64>,
     jit: bool,
 ) -> Result<polymorph::sim::run::Request, i32> {
-    let text = match std::fs::read_to_string(model) {
+    let text = match polymorph::io::read_input_text(model) {
         Ok(t) => t,
         // check_file reports it in the model's terms.
         Err(_) => return Err(load_model(model, None, set).err().unwrap_or(exit::INVALID)),

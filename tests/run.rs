@@ -257,6 +257,19 @@ fn bad_inputs_exit_with_their_codes() {
     let o = run(&["--resume", d.join("nowhere").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4));
     assert!(stderr(&o).contains("cannot resume"), "{}", stderr(&o));
+
+    // Devices never end: a model or tissue file that is one is refused, not read forever.
+    if Path::new("/dev/zero").exists() {
+        for m in [PathBuf::from("/dev/zero"), model("device_tissue.pm")] {
+            let o = run(&[m.to_str().unwrap(), "-o", d.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+            assert!(
+                stderr(&o).contains("`/dev/zero`: not a regular file"),
+                "{}",
+                stderr(&o)
+            );
+        }
+    }
 }
 
 #[test]

@@ -779,7 +779,7 @@ fn io_reason(e: &io::Error) -> String {
 /// [`OffError`] with line 0.
 pub fn read_off(path: &Path) -> Result<(OffTissue, Vec<OffWarning>), OffError> {
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| {
+    let bytes = super::read_input(path).map_err(|e| {
         let err = OffError::new(
             &shown,
             0,

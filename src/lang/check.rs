@@ -35,7 +35,7 @@ impl Checked {
 
 /// Reads and checks a model file.
 pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diagnostic> {
-    let source = std::fs::read_to_string(path).map_err(|e| {
+    let source = crate::io::read_input_text(path).map_err(|e| {
         Diagnostic::error(
             "pm::io",
             format!(

@@ -140,6 +140,27 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
 
 /// Applies `--end` and `--frames` to the model's time settings; the frame spacing must stay a
 /// whole number of steps.
+/// The most steps a run may take (as the model's `time` block allows).
+pub const MAX_STEPS: f64 = 1e15;
+
+/// The largest divisor of `n` that is at most `k`, by trial division up to sqrt(n) (at most
+/// 3.2e7 trials within MAX_STEPS).
+fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
+    let mut best = 1;
+    let mut i = 1;
+    while i * i <= n {
+        if n % i == 0 {
+            for d in [i, n / i] {
+                if d <= k && d > best {
+                    best = d;
+                }
+            }
+        }
+        i += 1;
+    }
+    best
+}
+
 pub fn apply_time(
     time: &mut crate::ir::model::Time,
     end: Option<f64>,
@@ -158,15 +179,31 @@ pub fn apply_time(
                 time.dt
             ));
         }
+        if steps > MAX_STEPS {
+            return Err(format!(
+                "--end {end} is {} time steps of dt = {}, more than the {MAX_STEPS:e} a run may take",
+                crate::sim::engine::readable(steps),
+                time.dt
+            ));
+        }
         time.steps = steps as u64;
         time.end = end;
         if frames.is_none() {
             // Keep the frame spacing; the last frame is at the end.
             if time.steps % time.every != 0 {
-                time.every = time.steps.div_ceil(time.frames.max(1)).max(1);
-                while time.steps % time.every != 0 {
-                    time.every -= 1;
+                let asked = time.frames.max(1);
+                let target = time.steps.div_ceil(asked).max(1);
+                let every = largest_divisor_at_most(time.steps, target);
+                // A step count with no divisor near steps / frames (a prime one, say) would
+                // give a frame every few steps: let the user choose.
+                if time.steps / every > 10 * asked {
+                    return Err(format!(
+                        "--end {end} is {} steps, which cannot be cut into about {asked} whole frames (the nearest is {} frames of {every} steps)",
+                        time.steps,
+                        time.steps / every
+                    ));
                 }
+                time.every = every;
             }
             time.frames = time.steps / time.every;
         }
@@ -182,4 +219,53 @@ pub fn apply_time(
         time.every = time.steps / frames;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::model::Time;
+
+    fn time() -> Time {
+        Time {
+            dt: 1e-4,
+            end: 1.0,
+            steps: 10_000,
+            frames: 100,
+            every: 100,
+        }
+    }
+
+    #[test]
+    fn an_end_beyond_the_step_limit_is_refused() {
+        let mut t = time();
+        let e = apply_time(&mut t, Some(1e13), None).unwrap_err();
+        assert!(e.contains("1e17 time steps") && e.contains("1e15"), "{e}");
+        assert_eq!(t, time(), "nothing changed");
+    }
+
+    #[test]
+    fn a_new_end_keeps_about_the_frames_asked_for_or_says_why_not() {
+        // 30,000 steps: the spacing of 100 steps still divides them, 300 frames.
+        let mut t = time();
+        apply_time(&mut t, Some(3.0), None).unwrap();
+        assert_eq!((t.steps, t.every, t.frames), (30_000, 100, 300));
+        // 30,020 steps (2^2 x 5 x 19 x 79): the largest divisor at most 30,020 / 100 is 190,
+        // 158 frames.
+        let mut t = time();
+        apply_time(&mut t, Some(3.002), None).unwrap();
+        assert_eq!((t.steps, t.every, t.frames), (30_020, 190, 158));
+        // 30,010 steps (2 x 5 x 3001): at most 10 steps a frame, 3,001 frames, more than ten
+        // times the 100 asked for: refused.
+        let mut t = time();
+        let e = apply_time(&mut t, Some(3.001), None).unwrap_err();
+        assert!(e.contains("3001 frames of 10 steps"), "{e}");
+        // 999,999,999,989 steps is prime: refused at once (trial division up to its square
+        // root, not a count down from steps / 100).
+        let mut t = time();
+        let e = apply_time(&mut t, Some(99_999_999.9989), None).unwrap_err();
+        assert!(e.contains("999999999989 frames of 1 steps"), "{e}");
+        assert_eq!(largest_divisor_at_most(30_010, 301), 10);
+        assert_eq!(largest_divisor_at_most(100, 30), 25);
+    }
 }
