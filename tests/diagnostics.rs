@@ -229,6 +229,8 @@ bad_models! {
     normal_window_too_narrow,
     chemistry_dt_too_small,
     chemistry_dt_not_dividing_frames,
+    hexagonal_too_many_vertices,
+    edges_cut_too_fine,
     // types and scopes
     vector_as_scalar,
     vector_in_reaction,

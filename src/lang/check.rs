@@ -338,6 +338,10 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// The most vertices a generated tissue may start with (60 B each and more in the mechanics'
+/// buffers: some 10 GB).
+const MAX_VERTICES: f64 = 1e8;
+
 /// The largest divisor of `n` that is at most `k`, among the million candidates below k (else
 /// 1): a suggestion, not worth a long search.
 fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
@@ -739,6 +743,9 @@ impl<'a> Checker<'a> {
         let domain = self.domain(find(&|k| matches!(k, ItemKind::Domain { .. })));
         let tissue = self.tissue(find(&|k| matches!(k, ItemKind::Tissue(_))), domain.as_ref());
         let mechanics = self.mechanics(find(&|k| matches!(k, ItemKind::Mechanics(_))));
+        if let (Some(t), Some(item)) = (&tissue, find(&|k| matches!(k, ItemKind::Tissue(_)))) {
+            self.tissue_size(t, &mechanics, item.span);
+        }
         let numerics = self.numerics(find(&|k| matches!(k, ItemKind::Numerics(_))), time.as_ref());
 
         // Kinetic coefficients first: a uniform one is a number wherever it is used.
@@ -1529,6 +1536,35 @@ impl<'a> Checker<'a> {
                     }
                 }
             }
+        }
+    }
+
+    /// Refuses a tissue that remeshing would fill with more vertices than a run can hold:
+    /// every edge is cut to at most max_edge_length before the first step.
+    fn tissue_size(&mut self, t: &Tissue, m: &Mechanics, span: Span) {
+        let lmax = m.get("max_edge_length");
+        let vertices = match *t {
+            Tissue::None | Tissue::Load { .. } => return,
+            Tissue::Circle {
+                radius, vertices, ..
+            } => (vertices as f64).max(2.0 * std::f64::consts::PI * radius / lmax),
+            Tissue::Hexagonal {
+                rows, cols, size, ..
+            } => rows as f64 * cols as f64 * (6.0f64).max(6.0 * size / lmax),
+        };
+        if vertices > MAX_VERTICES {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!(
+                        "this tissue would have about {} vertices once its edges are cut to max_edge_length = {}, more than the {MAX_VERTICES:e} a run can hold",
+                        crate::report::sig3(vertices),
+                        short(lmax)
+                    ),
+                )
+                .at(span, "here")
+                .help("use fewer or smaller cells, or a longer `max_edge_length` in `mechanics`"),
+            );
         }
     }
 
