@@ -726,10 +726,16 @@ fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
         }
         Err(RunError::Numerical(e)) => {
             eprintln!("error: the run stopped: {e}");
-            eprintln!(
-                "  help: frames up to the last whole one are kept in {}; a smaller dt or a stable scheme (numerics) may help",
-                dir.display()
-            );
+            if e.step == 0 {
+                eprintln!(
+                    "  help: the starting state is not a number there: check the species' `initial` (log, sqrt, division) for that place"
+                );
+            } else {
+                eprintln!(
+                    "  help: frames up to the last whole one are kept in {}; a smaller dt or a stable scheme (numerics) may help",
+                    dir.display()
+                );
+            }
             exit::NUMERICAL
         }
         Err(RunError::Io(e)) => {

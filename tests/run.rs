@@ -360,6 +360,28 @@ fn a_mechanical_blow_up_stops_with_exit_3_instead_of_remeshing_without_end() {
 }
 
 #[test]
+fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
+    let d = scratch("nan-initial");
+    let o = run(&[
+        model("nan_initial.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains(
+            "the initial value of species `c1` is NaN at step 0 (t = 0) at grid node (0, 0)"
+        ) && e.contains("check the species' `initial`"),
+        "{e}"
+    );
+    assert!(!d.join("grid_000000.vts").exists(), "no frame of NaN");
+    let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
+    assert!(json["status"].as_str().unwrap().starts_with("failed:"));
+}
+
+#[test]
 fn cells_the_mechanics_removes_are_reported() {
     let d = scratch("stiff-bending");
     let o = run(&[

@@ -459,6 +459,35 @@ impl Engine {
         Ok(())
     }
 
+    /// The state before the first step: an initial value that is not a number (`log(x)` at
+    /// x <= 0) is the model's failure at t = 0, not the first step's.
+    pub fn check_initial(&self) -> Result<(), NumericalFailure> {
+        if let Some(g) = &self.grid {
+            if let Err(crate::chemistry::ChemistryError::NonFinite {
+                species,
+                i,
+                j,
+                x,
+                y,
+                value,
+                ..
+            }) = g.chem.check_finite()
+            {
+                return Err(NumericalFailure {
+                    quantity: format!(
+                        "the initial value of species `{}`",
+                        self.ir.species[species].name
+                    ),
+                    value: Some(value),
+                    step: self.step,
+                    time: self.time,
+                    place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn check_tissue(&self) -> Result<(), NumericalFailure> {
         let t = &self.tissue;
         let bad = |a: &[f64]| a.iter().position(|v| !v.is_finite());

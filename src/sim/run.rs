@@ -70,6 +70,10 @@ pub fn run(
     };
     manifest(engine, "running")?;
     if first_frame == 0 {
+        if let Err(e) = engine.check_initial() {
+            manifest(engine, &format!("failed: {e}"))?;
+            return Err(e.into());
+        }
         frame(engine, folder, request, 0)?;
         progress(engine, 0)?;
     }
