@@ -231,6 +231,7 @@ bad_models! {
     chemistry_dt_not_dividing_frames,
     hexagonal_too_many_vertices,
     edges_cut_too_fine,
+    invisible_character,
     // types and scopes
     vector_as_scalar,
     vector_in_reaction,

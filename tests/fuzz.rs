@@ -204,6 +204,19 @@ fn long_operator_chains_are_refused_not_overflowed() {
 }
 
 #[test]
+fn a_byte_order_mark_is_whitespace() {
+    // Windows editors start UTF-8 files with U+FEFF.
+    for src in examples() {
+        let checked = check_source(
+            &format!("\u{feff}{src}"),
+            Path::new("models/bom.pm"),
+            &Options::default(),
+        );
+        assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
+    }
+}
+
+#[test]
 fn deep_nesting_is_refused_not_overflowed() {
     let src = format!("param p = {}1{}", "(".repeat(100_000), ")".repeat(100_000));
     let checked = check_source(&src, Path::new("deep.pm"), &Options::default());

@@ -258,6 +258,22 @@ fn bad_inputs_exit_with_their_codes() {
     assert_eq!(o.status.code(), Some(4));
     assert!(stderr(&o).contains("cannot resume"), "{}", stderr(&o));
 
+    // A model file that is not UTF-8 says so, with the byte where it stops being text.
+    std::fs::create_dir_all(&d).unwrap();
+    let latin1 = d.join("latin1.pm");
+    std::fs::write(&latin1, b"model m // caf\xe9\n").unwrap();
+    let o = run(&[
+        latin1.to_str().unwrap(),
+        "-o",
+        d.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("from index 14") && e.contains("not UTF-8 text"),
+        "{e}"
+    );
+
     // Devices never end: a model or tissue file that is one is refused, not read forever.
     if Path::new("/dev/zero").exists() {
         for m in [PathBuf::from("/dev/zero"), model("device_tissue.pm")] {

@@ -36,6 +36,11 @@ impl Checked {
 /// Reads and checks a model file.
 pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diagnostic> {
     let source = crate::io::read_input_text(path).map_err(|e| {
+        let help = if e.kind() == std::io::ErrorKind::InvalidData {
+            "the file is not UTF-8 text: save it as UTF-8 (a byte index counts from 0)"
+        } else {
+            "check the path; model files usually end in `.pm`"
+        };
         Diagnostic::error(
             "pm::io",
             format!(
@@ -44,7 +49,7 @@ pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diag
                 io_reason(&e)
             ),
         )
-        .help("check the path; model files usually end in `.pm`")
+        .help(help)
     })?;
     let checked = check_source(&source, path, opts);
     Ok((source, checked))

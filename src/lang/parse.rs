@@ -12,6 +12,9 @@ struct PmParser;
 
 /// Deeper nesting than this is refused before parsing, so that no input can exhaust the stack.
 const MAX_NESTING: usize = 64;
+/// Characters that show as nothing or as a plain space (zero-width spaces and joiners, word
+/// joiner), beyond what `char::is_whitespace` and `is_control` cover.
+const INVISIBLE: [char; 5] = ['\u{200b}', '\u{200c}', '\u{200d}', '\u{2060}', '\u{feff}'];
 /// The deepest expression the later stages (checker, lowering, code generation, interpreter)
 /// walk: they recurse, and chains of a few thousand operators overflow a thread's stack.
 pub const MAX_DEPTH: usize = 1000;
@@ -533,7 +536,23 @@ fn syntax_error(err: &pest::error::Error<Rule>, source: &str, offset: usize) -> 
         ErrorVariant::ParsingError { .. } if unmatched && found_text != "}" => {
             format!("unexpected {found}: nothing is open for it to close")
         }
-        ErrorVariant::ParsingError { .. } if odd_char => format!("unexpected character {found}"),
+        ErrorVariant::ParsingError { .. } if odd_char => {
+            let c = found_text.chars().next().unwrap_or(' ');
+            if c.is_whitespace() || c.is_control() || INVISIBLE.contains(&c) {
+                format!(
+                    "unexpected invisible character U+{:04X}{}",
+                    c as u32,
+                    match c {
+                        '\u{a0}' => " (a no-break space)",
+                        '\0' => " (a NUL byte)",
+                        '\u{200b}' => " (a zero-width space)",
+                        _ => "",
+                    }
+                )
+            } else {
+                format!("unexpected character {found}")
+            }
+        }
         ErrorVariant::ParsingError { .. } if words.is_empty() => {
             if at_end {
                 "the file ends too early".to_string()
@@ -812,10 +831,17 @@ fn syntax_hint(
             .chars()
             .all(|c| !c.is_alphanumeric() && !"(){}[]=<>!&|+-*/^~.:,;\"_".contains(c))
     {
-        return (
-            Some(format!("`{found}` is not part of the language: remove it")),
-            None,
-        );
+        let invisible = found
+            .chars()
+            .all(|c| c.is_whitespace() || c.is_control() || INVISIBLE.contains(&c));
+        let help = if invisible {
+            "it shows as a space or as nothing (text pasted from a PDF or a word processor \
+             carries such characters): delete it and type a plain space"
+                .to_string()
+        } else {
+            format!("`{found}` is not part of the language: remove it")
+        };
+        return (Some(help), None);
     }
     if expects_token(")") {
         if let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '(') {
