@@ -252,6 +252,13 @@ fn parse_set(s: &str) -> Result<(String, f64), String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{}` is not a number (in --set {s})", value.trim()))?;
+    if !v.is_finite() {
+        return Err(format!(
+            "`{}` is not a finite number (in --set {s}){}",
+            value.trim(),
+            if v.is_nan() { "" } else { ": it overflows" }
+        ));
+    }
     Ok((name.to_string(), v))
 }
 

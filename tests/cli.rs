@@ -116,6 +116,20 @@ fn usage_errors_exit_2() {
     );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("`ten` is not a number"), "{err}");
+    for (v, why) in [
+        ("1e400", "`1e400` is not a finite number"),
+        ("nan", "`nan` is not a finite number"),
+    ] {
+        let set = format!("T={v}");
+        let (code, _, err) =
+            polymorph(&["check", "models/morphogen_growth.pm", "--set", &set], &[]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(why), "{err}");
+        assert!(
+            !err.contains("neither `end` nor `steps`"),
+            "one error, not two: {err}"
+        );
+    }
 }
 
 #[test]

@@ -212,6 +212,18 @@ fn an_unwritable_folder_is_an_io_error() {
         e.contains("cannot use the output folder") && e.contains("plain"),
         "{e}"
     );
+    // The folder named is itself a file: said so, not "File exists".
+    let o = run(&[
+        model("sheet.pm").to_str().unwrap(),
+        "-o",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4));
+    let e = stderr(&o);
+    assert!(
+        e.contains("plain is a file") && e.contains("help: choose a folder"),
+        "{e}"
+    );
 }
 
 #[test]

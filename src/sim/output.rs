@@ -40,6 +40,10 @@ pub enum FolderError {
         "the output folder {0} is not empty\n  help: add --force to start over (this deletes the earlier run's files), --resume {0} to continue it, or -o to choose another folder"
     )]
     NotEmpty(String),
+    #[error(
+        "the output folder {0} is a file\n  help: choose a folder with -o (a new one is created)"
+    )]
+    IsAFile(String),
     #[error("cannot use the output folder {path}: {source}")]
     Io { path: String, source: io::Error },
 }
@@ -55,6 +59,9 @@ impl RunFolder {
     /// A fresh run in `dir`: refused if it holds anything unless `force`, which deletes the
     /// files an earlier run wrote (and nothing else).
     pub fn create(dir: &Path, force: bool) -> Result<RunFolder, FolderError> {
+        if dir.is_file() {
+            return Err(FolderError::IsAFile(dir.display().to_string()));
+        }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let entries: Vec<_> = std::fs::read_dir(dir)
             .map_err(io_err(dir))?
