@@ -46,6 +46,16 @@ const BLOCK_KEYWORDS: &[&str] = &[
 ];
 
 pub fn parse(source: &str) -> Result<Model, Diagnostic> {
+    // Windows editors start UTF-8 files with a byte order mark: three bytes of spaces in its
+    // place keep every span where it was.
+    let spaced;
+    let source = match source.strip_prefix('\u{feff}') {
+        Some(rest) => {
+            spaced = format!("   {rest}");
+            spaced.as_str()
+        }
+        None => source,
+    };
     check_nesting(source)?;
     pest::set_call_limit(std::num::NonZeroUsize::new(CALL_LIMIT));
     // Also track the literal tokens tried at the furthest position (`else`, `}`, ...), so
