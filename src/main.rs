@@ -879,6 +879,8 @@ fn snapshot_in_pool(args: SnapshotArgs) -> i32 {
                 return exit::IO;
             }
         };
+        // A checkout on Windows may have turned the stored file's line ends into CRLF.
+        let stored = stored.replace("\r\n", "\n");
         if stored == text {
             eprintln!("snapshot matches {}", path.display());
             return exit::OK;

@@ -469,6 +469,11 @@ fn snapshot_update_check_and_diff() {
     // The same run on another thread count matches.
     let o = snapshot(&[m, "--end", "0.02", "--threads", "1", "--check", s]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // So does the stored file with CRLF line ends (a Windows checkout of it).
+    let crlf = d.join("crlf.snap");
+    std::fs::write(&crlf, text.replace('\n', "\r\n")).unwrap();
+    let o = snapshot(&[m, "--end", "0.02", "--check", crlf.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
     // A changed stored line is reported as a unified diff and exit 1.
     let changed = text.replacen("t=0 cells=20", "t=0 cells=21", 1);
     std::fs::write(&stored, &changed).unwrap();
