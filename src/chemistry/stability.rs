@@ -198,10 +198,12 @@ pub fn check(
     match first {
         None => Ok(1),
         Some(e) if !substep => Err(e),
-        Some(e) if !(worst.ceil() <= MAX_SUBSTEPS as f64) => Err(StabilityError {
-            substeps_needed: worst.ceil(),
-            ..e
-        }),
+        Some(e) if !worst.is_finite() || worst.ceil() > MAX_SUBSTEPS as f64 => {
+            Err(StabilityError {
+                substeps_needed: worst.ceil(),
+                ..e
+            })
+        }
         Some(_) => Ok(worst.ceil() as usize),
     }
 }

@@ -462,8 +462,8 @@ impl Engine {
     /// The state before the first step: an initial value that is not a number (`log(x)` at
     /// x <= 0) is the model's failure at t = 0, not the first step's.
     pub fn check_initial(&self) -> Result<(), NumericalFailure> {
-        if let Some(g) = &self.grid {
-            if let Err(crate::chemistry::ChemistryError::NonFinite {
+        if let Some(g) = &self.grid
+            && let Err(crate::chemistry::ChemistryError::NonFinite {
                 species,
                 i,
                 j,
@@ -472,18 +472,17 @@ impl Engine {
                 value,
                 ..
             }) = g.chem.check_finite()
-            {
-                return Err(NumericalFailure {
-                    quantity: format!(
-                        "the initial value of species `{}`",
-                        self.ir.species[species].name
-                    ),
-                    value: Some(value),
-                    step: self.step,
-                    time: self.time,
-                    place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
-                });
-            }
+        {
+            return Err(NumericalFailure {
+                quantity: format!(
+                    "the initial value of species `{}`",
+                    self.ir.species[species].name
+                ),
+                value: Some(value),
+                step: self.step,
+                time: self.time,
+                place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
+            });
         }
         Ok(())
     }

@@ -153,7 +153,7 @@ fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
     let mut best = 1;
     let mut i = 1;
     while i * i <= n {
-        if n % i == 0 {
+        if n.is_multiple_of(i) {
             for d in [i, n / i] {
                 if d <= k && d > best {
                     best = d;
@@ -267,7 +267,7 @@ mod tests {
         // 999,999,999,989 steps is prime: refused at once (trial division up to its square
         // root, not a count down from steps / 100).
         let mut t = time();
-        let e = apply_time(&mut t, Some(99_999_999.9989), None).unwrap_err();
+        let e = apply_time(&mut t, Some(99_999_999.998_9), None).unwrap_err();
         assert!(e.contains("999999999989 frames of 1 steps"), "{e}");
         assert_eq!(largest_divisor_at_most(30_010, 301), 10);
         assert_eq!(largest_divisor_at_most(100, 30), 25);

@@ -154,15 +154,15 @@ pub fn collect(dir: &Path, frames: bool) -> Result<Collected, Error> {
         .max_by_key(|(_, n)| *n)
         .map(|(h, _)| (*h).clone())
         .unwrap_or_default();
-    for id in 0..summaries.len() {
-        if summaries[id].as_ref().is_some_and(|s| s.header != columns) {
+    for (id, summary) in summaries.iter_mut().enumerate() {
+        if let Some(s) = summary.as_ref().filter(|s| s.header != columns) {
             let what = format!(
                 "its columns `{}` are not the other runs' `{}`",
-                summaries[id].as_ref().expect("a summary").header.join(","),
+                s.header.join(","),
                 columns.join(",")
             );
             damaged(id, &mut states, " line 1:".into(), &what);
-            summaries[id] = None;
+            *summary = None;
         }
     }
     let mut csv = String::from("run_id");
