@@ -449,6 +449,34 @@ fn parse_counts(path: &str, line: usize, tokens: &[&str]) -> Result<(usize, usiz
 
 /// Parses the text of a .off tissue file. `path` is only used in errors.
 pub fn parse_off(text: &str, path: &str) -> Result<(OffTissue, Vec<OffWarning>), OffError> {
+    parse_faces(text, path).map(|(t, w, _)| (t, w))
+}
+
+/// [`parse_off`], and then the file as a tissue: no cell may lie on another (see
+/// [`overlapping_cells`]). [`read_off`] reads files this way.
+pub fn parse_tissue(text: &str, path: &str) -> Result<(OffTissue, Vec<OffWarning>), OffError> {
+    let (tissue, warnings, face_lines) = parse_faces(text, path)?;
+    if let Some((p, q)) = overlapping_cells(&tissue) {
+        return Err(OffError::new(
+            path,
+            face_lines[q],
+            format!(
+                "face {q} overlaps face {p} (on line {}): the centre of one lies inside the other",
+                face_lines[p]
+            ),
+        )
+        .with_help(
+            "cells are separate polygons side by side; remove the duplicated face or move it",
+        ));
+    }
+    Ok((tissue, warnings))
+}
+
+/// [`parse_off`] with the line of every face.
+fn parse_faces(
+    text: &str,
+    path: &str,
+) -> Result<(OffTissue, Vec<OffWarning>, Vec<usize>), OffError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut records = Records::new(text);
     let mut warnings = Vec::new();
@@ -566,6 +594,7 @@ pub fn parse_off(text: &str, path: &str) -> Result<(OffTissue, Vec<OffWarning>),
     let mut indices: Vec<usize> = Vec::new();
     let mut used_by: Vec<usize> = vec![usize::MAX; nv]; // last face that used each vertex
     let mut checker = PolygonChecker::default();
+    let mut face_lines: Vec<usize> = Vec::new();
     let range_text = if nv == 0 {
         "the file has no vertices".to_string()
     } else {
@@ -699,6 +728,7 @@ pub fn parse_off(text: &str, path: &str) -> Result<(OffTissue, Vec<OffWarning>),
         }
         tissue.offsets.push(tissue.x.len());
         tissue.phase.push(phase);
+        face_lines.push(line);
     }
 
     if let Some((line, content)) = records.next_record() {
@@ -713,7 +743,73 @@ pub fn parse_off(text: &str, path: &str) -> Result<(OffTissue, Vec<OffWarning>),
         )));
     }
 
-    Ok((tissue, warnings))
+    Ok((tissue, warnings, face_lines))
+}
+
+/// The first pair of cells (p < q, by q then p) of which one's centroid lies inside the
+/// other: a duplicated face or cells stacked on each other. Candidates come from a sweep over
+/// the bounding boxes sorted by their left edge, so a sheet costs about its neighbour pairs.
+fn overlapping_cells(t: &OffTissue) -> Option<(usize, usize)> {
+    let n = t.cell_count();
+    let boxes: Vec<[f64; 4]> = (0..n)
+        .map(|p| {
+            let (x, y) = t.polygon(p);
+            let fold = |v: &[f64]| {
+                v.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &a| {
+                        (lo.min(a), hi.max(a))
+                    })
+            };
+            let ((x0, x1), (y0, y1)) = (fold(x), fold(y));
+            [x0, x1, y0, y1]
+        })
+        .collect();
+    let centre = |p: usize| {
+        let (x, y) = t.polygon(p);
+        let m = x.len();
+        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        for i in 0..m {
+            let j = (i + 1) % m;
+            let w = x[i] * y[j] - x[j] * y[i];
+            a += w;
+            cx += (x[i] + x[j]) * w;
+            cy += (y[i] + y[j]) * w;
+        }
+        (cx / (3.0 * a), cy / (3.0 * a))
+    };
+    let inside = |p: usize, (px, py): (f64, f64)| {
+        let (x, y) = t.polygon(p);
+        let m = x.len();
+        let mut odd = false;
+        for i in 0..m {
+            let j = (i + 1) % m;
+            if (y[i] > py) != (y[j] > py) && px < x[i] + (py - y[i]) * (x[j] - x[i]) / (y[j] - y[i])
+            {
+                odd = !odd;
+            }
+        }
+        odd
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| boxes[a][0].total_cmp(&boxes[b][0]).then(a.cmp(&b)));
+    let mut first: Option<(usize, usize)> = None;
+    for (k, &a) in order.iter().enumerate() {
+        for &b in &order[k + 1..] {
+            if boxes[b][0] > boxes[a][1] {
+                break;
+            }
+            if boxes[b][2] > boxes[a][3] || boxes[a][2] > boxes[b][3] {
+                continue;
+            }
+            if inside(a, centre(b)) || inside(b, centre(a)) {
+                let pair = (a.min(b), a.max(b));
+                if first.is_none_or(|f| (pair.1, pair.0) < (f.1, f.0)) {
+                    first = Some(pair);
+                }
+            }
+        }
+    }
+    first
 }
 
 /// An error for a face whose polygon is invalid, naming file vertex indices.
@@ -805,7 +901,7 @@ pub fn read_off(path: &Path) -> Result<(OffTissue, Vec<OffWarning>), OffError> {
         OffError::new(&shown, line, "tissue file is not valid UTF-8 text")
             .with_help("a .off tissue file must be plain text (binary OFF is not supported)")
     })?;
-    parse_off(&text, &shown)
+    parse_tissue(&text, &shown)
 }
 
 /// Writes a tissue as .off text: each polygon's vertices in order (a vertex
@@ -1227,6 +1323,32 @@ mod tests {
         // A thin sliver is still a polygon; so is a tiny (but well-shaped) one.
         parse("OFF\n3 1 0\n0 0 0\n1 0 0\n0.5 1e-6 0\n3 0 1 2\n");
         parse("OFF\n3 1 0\n0 0 0\n1e-100 0 0\n0 1e-100 0\n3 0 1 2\n");
+    }
+
+    #[test]
+    fn rejects_overlapping_faces_and_keeps_touching_ones() {
+        // Two unit squares sharing an edge: fine (cells may touch).
+        let side = "OFF\n6 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0 0\n2 1 0\n4 0 1 2 3\n4 1 4 5 2\n";
+        assert_eq!(parse(side).0.cell_count(), 2);
+        assert_eq!(parse_tissue(side, "t.off").unwrap().0.cell_count(), 2);
+        // The same face twice.
+        let twice = "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n4 0 1 2 3\n";
+        assert_eq!(parse(twice).0.cell_count(), 2, "as a format it is valid");
+        let e = parse_tissue(twice, "t.off").unwrap_err();
+        assert_eq!(e.line, 8);
+        assert!(
+            e.message.contains("face 1 overlaps face 0 (on line 7)"),
+            "{e}"
+        );
+        assert!(e.help.as_deref().unwrap().contains("duplicated face"));
+        // A small square inside a large one, listed first.
+        let nested = "OFF\n8 2 0\n0.4 0.4 0\n0.6 0.4 0\n0.6 0.6 0\n0.4 0.6 0\n\
+                      0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n4 4 5 6 7\n";
+        let e = parse_tissue(nested, "t.off").unwrap_err();
+        assert!(
+            e.line == 12 && e.message.contains("face 1 overlaps face 0"),
+            "{e}"
+        );
     }
 
     #[test]
