@@ -25,6 +25,24 @@ pub struct Time {
     pub every: u64,
 }
 
+/// The largest divisor of `n` that is at most `k` (frame intervals, chemistry intervals), by
+/// trial division up to sqrt(n): at most 3.2e7 trials for the 1e15 steps a run may take.
+pub fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
+    let mut best = 1;
+    let mut i: u64 = 1;
+    while i.saturating_mul(i) <= n {
+        if n.is_multiple_of(i) {
+            for d in [i, n / i] {
+                if d <= k && d > best {
+                    best = d;
+                }
+            }
+        }
+        i += 1;
+    }
+    best
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Domain {
     pub x0: f64,

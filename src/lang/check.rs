@@ -347,16 +347,6 @@ pub fn short(x: f64) -> String {
 /// buffers: some 10 GB).
 const MAX_VERTICES: f64 = 1e8;
 
-/// The largest divisor of `n` that is at most `k`, among the million candidates below k (else
-/// 1): a suggestion, not worth a long search.
-fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
-    (1..=k.min(n))
-        .rev()
-        .take(1_000_000)
-        .find(|d| n % d == 0)
-        .unwrap_or(1)
-}
-
 /// An optional centre coordinate of a generated tissue (an argument not given is NaN): 0 by
 /// default.
 fn centre(v: f64) -> f64 {
@@ -2029,7 +2019,7 @@ impl<'a> Checker<'a> {
                         .help(format!(
                             "use a chemistry_dt whose number of steps divides {}, e.g. `chemistry_dt = {}`",
                             t.every,
-                            short(dt * largest_divisor_at_most(t.every, n as u64) as f64)
+                            short(dt * crate::ir::model::largest_divisor_at_most(t.every, n as u64) as f64)
                         )),
                     );
                     return None;

@@ -142,29 +142,11 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
     })
 }
 
-/// Applies `--end` and `--frames` to the model's time settings; the frame spacing must stay a
-/// whole number of steps.
 /// The most steps a run may take (as the model's `time` block allows).
 pub const MAX_STEPS: f64 = 1e15;
 
-/// The largest divisor of `n` that is at most `k`, by trial division up to sqrt(n) (at most
-/// 3.2e7 trials within MAX_STEPS).
-fn largest_divisor_at_most(n: u64, k: u64) -> u64 {
-    let mut best = 1;
-    let mut i = 1;
-    while i * i <= n {
-        if n.is_multiple_of(i) {
-            for d in [i, n / i] {
-                if d <= k && d > best {
-                    best = d;
-                }
-            }
-        }
-        i += 1;
-    }
-    best
-}
-
+/// Applies `--end` and `--frames` to the model's time settings; the frame spacing must stay a
+/// whole number of steps.
 pub fn apply_time(
     time: &mut crate::ir::model::Time,
     end: Option<f64>,
@@ -197,7 +179,7 @@ pub fn apply_time(
             if time.steps % time.every != 0 {
                 let asked = time.frames.max(1);
                 let target = time.steps.div_ceil(asked).max(1);
-                let every = largest_divisor_at_most(time.steps, target);
+                let every = crate::ir::model::largest_divisor_at_most(time.steps, target);
                 // A step count with no divisor near steps / frames (a prime one, say) would
                 // give a frame every few steps: let the user choose.
                 if time.steps / every > 10 * asked {
@@ -269,7 +251,10 @@ mod tests {
         let mut t = time();
         let e = apply_time(&mut t, Some(99_999_999.998_9), None).unwrap_err();
         assert!(e.contains("999999999989 frames of 1 steps"), "{e}");
-        assert_eq!(largest_divisor_at_most(30_010, 301), 10);
-        assert_eq!(largest_divisor_at_most(100, 30), 25);
+        use crate::ir::model::largest_divisor_at_most as divisor;
+        assert_eq!(
+            (divisor(30_010, 301), divisor(100, 30), divisor(7, 100)),
+            (10, 25, 7)
+        );
     }
 }
