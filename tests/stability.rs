@@ -414,11 +414,16 @@ fn a_tissue_squeezed_to_60_percent_stays_valid_without_lasting_overlaps() {
 // ---------------------------------------------------------------------------------------
 // Fast growth: ten times the default growth rate
 
+/// physics.md's area stiffness ka (1e5).
+fn default_ka() -> f64 {
+    CellInputs::defaults(0.0, 0.0).area_stiffness.get(0)
+}
+
 #[test]
 fn fast_growth_gives_valid_daughters_and_valid_cells() {
     // The divisions and the geometry over the whole run, walls and all (the area check is
     // below).
-    fast_growth(10.0, 15_000, None);
+    fast_growth(10.0, default_ka(), 15_000, None);
 }
 
 /// The area a cell comes to rest at under its own tensions, A0 - delta. At rest the virial
@@ -428,13 +433,9 @@ fn fast_growth_gives_valid_daughters_and_valid_cells() {
 ///     2 ka A (A0 - A) = gamma L + kl sum_e (s l_e^2 / l0_e - l_e),
 /// a Laplace-pressure deficit delta of 3 to 11 % of A0 at the default constants for cells of
 /// area pi/2 to pi (more for smaller cells: delta / A ~ gamma / (ka sqrt(A)^3)).
-fn rest_area(t: &Tissue, p: usize, params: &MechParams) -> f64 {
+fn rest_area(t: &Tissue, p: usize, params: &MechParams, ka: f64) -> f64 {
     let inputs = CellInputs::defaults(0.0, 0.0);
-    let (ka, kl, gamma) = (
-        inputs.area_stiffness.get(p),
-        inputs.contractility.get(p),
-        inputs.line_tension.get(p),
-    );
+    let (kl, gamma) = (inputs.contractility.get(p), inputs.line_tension.get(p));
     let r = t.range(p);
     let (x, y, rest) = (&t.x[r.clone()], &t.y[r.clone()], &t.rest[r]);
     let n = x.len();
@@ -456,7 +457,7 @@ fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
     // The raw deficit against the sum of the targets is 5 to 11 % here (10.5 % just after the
     // first division): it is the cells' rest state under line tension and contractility,
     // not a lag. Against the rest areas it is within 3 % (transients right after divisions).
-    let worst = fast_growth(1.0, 15_000, Some(0.03));
+    let worst = fast_growth(1.0, default_ka(), 15_000, Some(0.03));
     assert!(worst.1 > 0.09, "raw deficit {:.4}", worst.1);
 }
 
@@ -482,7 +483,7 @@ fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
 /// a few hundred cells, not of any size.
 #[test]
 fn fast_growth_total_area_tracks_the_rest_areas_within_10_percent() {
-    let worst = fast_growth(10.0, 15_000, Some(0.1));
+    let worst = fast_growth(10.0, default_ka(), 15_000, Some(0.1));
     eprintln!(
         "worst deviation from the rest areas {:.4}, from A0 {:.4}",
         worst.0, worst.1
@@ -497,11 +498,28 @@ fn fast_growth_total_area_tracks_the_rest_areas_within_10_percent() {
     );
 }
 
-/// Grows one cell at `rate` times the default growth rate for up to `steps` steps; checks
-/// every division and cell, and (with a tolerance) the total area against the sum of the
-/// cells' rest areas every 500 steps, stopping once the targets' sum reaches half the walls'
-/// area. Returns the worst deviation from the rest areas and from the targets.
-fn fast_growth(rate: f64, steps: usize, tolerance: Option<f64>) -> (f64, f64) {
+/// Issue 7's hard case read literally: the total area within 10 % of the sum of the target
+/// areas, at ten times the default growth rate. It holds for cells that can hold their
+/// targets: with ten times the default area stiffness (ka = 1e6), both the tensions' rest
+/// deficit and the friction lag are a tenth of the default's (each goes as 1 / ka). At the
+/// default ka the rest deficit alone is 5 to 11 % at any growth rate (the test above), and
+/// the seed's own program is 11.6 % behind its targets at the default rate (docs/accuracy.md).
+#[test]
+fn stiff_cells_growing_fast_keep_the_total_area_within_10_percent_of_the_targets() {
+    let (from_rest, from_targets) = fast_growth(10.0, 10.0 * default_ka(), 15_000, Some(0.1));
+    eprintln!("worst deviation from the rest areas {from_rest:.4}, from A0 {from_targets:.4}");
+    assert!(
+        from_targets <= 0.1,
+        "the total area fell {from_targets:.4} behind the sum of the target areas"
+    );
+}
+
+/// Grows one cell at `rate` times the default growth rate, with area stiffness `ka`, for up
+/// to `steps` steps; checks every division and cell, and (with a tolerance) the total area
+/// against the sum of the cells' rest areas every 500 steps, stopping once the targets' sum
+/// reaches half the walls' area. Returns the worst deviation from the rest areas and from
+/// the targets.
+fn fast_growth(rate: f64, ka: f64, steps: usize, tolerance: Option<f64>) -> (f64, f64) {
     let mut t = Tissue::circle(1.0, 40, 0.0, 0.0);
     let streams = Streams::new(7);
     t.add_column(0.0);
@@ -527,6 +545,7 @@ fn fast_growth(rate: f64, steps: usize, tolerance: Option<f64>) -> (f64, f64) {
         let inputs = CellInputs {
             growth_rate: Field::PerCell(&alpha),
             max_area: Field::PerCell(&amax),
+            area_stiffness: Field::Uniform(ka),
             ..CellInputs::defaults(0.0, 0.0)
         };
         let e = m.step(&mut t, &inputs, DT, k as f64 * DT, &streams);
@@ -548,7 +567,9 @@ fn fast_growth(rate: f64, steps: usize, tolerance: Option<f64>) -> (f64, f64) {
         if (k + 1) % 500 == 0 {
             let area = tissue_area(&t);
             let target: f64 = t.target_area.iter().sum();
-            let rest: f64 = (0..t.cell_count()).map(|p| rest_area(&t, p, &params)).sum();
+            let rest: f64 = (0..t.cell_count())
+                .map(|p| rest_area(&t, p, &params, ka))
+                .sum();
             let dev = (area - rest).abs() / rest;
             worst = (worst.0.max(dev), worst.1.max((target - area) / target));
             assert!(
