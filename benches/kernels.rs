@@ -4,7 +4,9 @@
 //! cargo bench --bench kernels
 //!
 //! Groups: `reaction` (the default scene's two reactions) and `reaction_turing4` (a
-//! four-species activator-inhibitor system with Hill functions). Throughput is per node.
+//! four-species activator-inhibitor system with Hill functions), throughput per node; and
+//! `jit_compile`, the Cranelift compile and link of all kernels of each bundled model (the
+//! JIT issue's target: under 50 ms per model).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use polymorph::ir::ModelIr;
@@ -206,5 +208,31 @@ fn turing4(c: &mut Criterion) {
     bench_model(c, "reaction_turing4", &ir, &native);
 }
 
-criterion_group!(benches, default_scene, turing4);
+/// Compile and link every kernel of each bundled model, as `polymorph run` does once at start.
+fn jit_compile(c: &mut Criterion) {
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    let mut files: Vec<_> = std::fs::read_dir(&models)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "pm"))
+        .collect();
+    files.sort();
+    let mut g = c.benchmark_group("jit_compile");
+    g.sample_size(20);
+    for file in files {
+        let ir = check_file(&file, &Options::default())
+            .unwrap()
+            .1
+            .ir
+            .unwrap();
+        let specs = kernel_specs(&ir);
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(codegen::compile(&ir.arena, &specs).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, default_scene, turing4, jit_compile);
 criterion_main!(benches);

@@ -817,16 +817,24 @@ fn request_for(
 fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
-            return Err(exit::USAGE);
-        }
+        check_threads(n)?;
         b = b.num_threads(n);
     }
     b.build().map_err(|e| {
         eprintln!("error: cannot start the worker threads: {e}");
         exit::USAGE
     })
+}
+
+/// A worker count a run can start: at least one, and no more than a sweep allows per run
+/// (starting tens of thousands of threads takes longer than most runs).
+fn check_threads(n: usize) -> Result<(), i32> {
+    use polymorph::sweep::plan::MAX_THREADS_PER_RUN;
+    if !(1..=MAX_THREADS_PER_RUN).contains(&n) {
+        eprintln!("error: --threads {n}: give 1 to {MAX_THREADS_PER_RUN} threads");
+        return Err(exit::USAGE);
+    }
+    Ok(())
 }
 
 fn cmd_snapshot(args: SnapshotArgs) -> i32 {
@@ -1162,9 +1170,10 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
 
 fn cmd_sweep_task(args: SweepTaskArgs) -> i32 {
     use polymorph::sweep::task::{self, Action};
-    if args.threads == Some(0) {
-        eprintln!("error: --threads must be at least 1");
-        return exit::USAGE;
+    if let Some(n) = args.threads
+        && let Err(code) = check_threads(n)
+    {
+        return code;
     }
     let result = task::run_task(&args.dir, args.id, args.threads, |job| {
         let how = Execution {

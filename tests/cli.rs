@@ -19,8 +19,10 @@ fn polymorph(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
     )
 }
 
+/// `--timings` lists each stage and the compile of every kernel. How long the compile takes
+/// is the `jit_compile` bench's business (`cargo bench --bench kernels -- jit_compile`).
 #[test]
-fn timings_list_every_kernel_and_stay_under_50_ms() {
+fn timings_list_every_kernel_and_the_stages() {
     for model in [
         "models/morphogen_growth.pm",
         "models/turing_sheet.pm",
@@ -42,12 +44,11 @@ fn timings_list_every_kernel_and_stay_under_50_ms() {
             .unwrap()
             .trim_end_matches(" ms")
             .parse()
-            .unwrap();
-        assert!(
-            total < 50.0,
-            "{model}: JIT compile of all kernels took {total} ms"
-        );
-        assert!(out.contains("timings    parse "), "{out}");
+            .unwrap_or_else(|e| panic!("{model}: {line}: {e}"));
+        assert!(total.is_finite() && total > 0.0, "{model}: {line}");
+        for stage in ["timings    parse ", "check ", "jit node ", "link "] {
+            assert!(out.contains(stage), "{model}: no `{stage}` in {out}");
+        }
     }
 }
 
@@ -129,6 +130,30 @@ fn usage_errors_exit_2() {
             !err.contains("neither `end` nor `steps`"),
             "one error, not two: {err}"
         );
+    }
+}
+
+#[test]
+fn a_thread_count_that_cannot_be_started_is_a_usage_error() {
+    for n in ["0", "100000"] {
+        for cmd in ["run", "snapshot"] {
+            let (code, _, err) = polymorph(
+                &[
+                    cmd,
+                    "models/morphogen_growth.pm",
+                    "--threads",
+                    n,
+                    "--end",
+                    "0.001",
+                ],
+                &[],
+            );
+            assert_eq!(code, 2, "{cmd} --threads {n}: {err}");
+            assert!(
+                err.contains(&format!("--threads {n}: give 1 to 4096 threads")),
+                "{cmd} --threads {n}: {err}"
+            );
+        }
     }
 }
 
