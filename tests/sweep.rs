@@ -311,28 +311,14 @@ fn kill_group(pid: u32) {
     );
 }
 
-#[test]
-fn a_sweep_killed_part_way_resumes_to_the_table_of_an_uninterrupted_one() {
+/// Starts the sweep in `dir` and kills its process group while run 1 is part-way: run 0
+/// finished, run 1 with a checkpoint, runs 2 and 3 not started. Returns false when the kill
+/// landed elsewhere (the test was descheduled for longer than run 1's remaining frames).
+fn kill_during_run_1(dir: &Path, args: &[&str]) -> bool {
     use std::os::unix::process::CommandExt;
-    let args = [
-        "--vary",
-        "k=0.5,2",
-        "--replicates",
-        "2",
-        "--end",
-        "0.2",
-        "--frames",
-        "20",
-        "--jobs",
-        "1",
-    ];
-    let straight = scratch("straight");
-    sweep(&straight, &args);
-    let (expected, _) = collect(&straight, &[]);
-
-    let dir = scratch("killed");
+    let _ = std::fs::remove_dir_all(dir);
     let m = model("colony.pm");
-    let mut all = vec!["sweep", s(&m), "-o", s(&dir)];
+    let mut all = vec!["sweep", s(&m), "-o", s(dir)];
     all.extend(args);
     let mut child = bin()
         .args(&all)
@@ -341,9 +327,7 @@ fn a_sweep_killed_part_way_resumes_to_the_table_of_an_uninterrupted_one() {
         .spawn()
         .unwrap();
     let start = Instant::now();
-    // Kill while run 1 is half-way: run 0 finished, run 1 with a checkpoint, runs 2, 3 not
-    // started.
-    while rows(&dir.join("run_0001")) < 8 {
+    while rows(&dir.join("run_0001")) < 4 {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "the sweep is too slow"
@@ -356,7 +340,35 @@ fn a_sweep_killed_part_way_resumes_to_the_table_of_an_uninterrupted_one() {
     }
     kill_group(child.id());
     let _ = child.wait();
-    assert!(finished(&dir.join("run_0000")) && !finished(&dir.join("run_0001")));
+    finished(&dir.join("run_0000"))
+        && !finished(&dir.join("run_0001"))
+        && !dir.join("run_0002").exists()
+}
+
+#[test]
+fn a_sweep_killed_part_way_resumes_to_the_table_of_an_uninterrupted_one() {
+    // Runs of 0.6 s: after the 4th of run 1's 60 frames, the kill has half a second to land.
+    let args = [
+        "--vary",
+        "k=0.5,2",
+        "--replicates",
+        "2",
+        "--end",
+        "0.6",
+        "--frames",
+        "60",
+        "--jobs",
+        "1",
+    ];
+    let straight = scratch("straight");
+    sweep(&straight, &args);
+    let (expected, _) = collect(&straight, &[]);
+
+    let dir = scratch("killed");
+    let tries = (0..3)
+        .take_while(|_| !kill_during_run_1(&dir, &args))
+        .count();
+    assert!(tries < 3, "three kills in a row missed run 1");
     let (_, report) = collect(&dir, &[]);
     assert!(
         report.contains("4 runs: 1 finished, 0 running, 0 failed, 2 missing, 1 stopped"),
