@@ -39,10 +39,10 @@ fn tokens(s: &str) -> Vec<String> {
         }
     };
     for c in s.chars() {
-        if let Some(last) = cur.chars().last() {
-            if class(last) != class(c) || class(c) == 2 {
-                out.push(std::mem::take(&mut cur));
-            }
+        if let Some(last) = cur.chars().last()
+            && (class(last) != class(c) || class(c) == 2)
+        {
+            out.push(std::mem::take(&mut cur));
         }
         cur.push(c);
     }

@@ -740,7 +740,7 @@ fn the_default_scene_at_twice_its_dt_stays_finite_and_non_negative() {
     assert_eq!(e.ir.time.steps, 10_000);
     while e.step < e.total_steps() {
         e.advance().unwrap();
-        if e.step % 100 == 0 {
+        if e.step.is_multiple_of(100) {
             assert_run_sane(&e, "default scene x2 dt");
         }
     }
@@ -778,7 +778,7 @@ species w {
     );
     while e.step < e.total_steps() {
         e.advance().unwrap();
-        if e.step % 1000 == 0 {
+        if e.step.is_multiple_of(1000) {
             assert_run_sane(&e, "turing");
         }
     }

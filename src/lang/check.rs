@@ -554,21 +554,21 @@ impl<'a> Checker<'a> {
         let find = |pred: &dyn Fn(&ItemKind) -> bool| m.items.iter().find(|i| pred(&i.kind));
 
         // Names first, so that every later expression can refer to any of them.
-        if let Some(item) = find(&|k| matches!(k, ItemKind::CellTypes(_))) {
-            if let ItemKind::CellTypes(ids) = &item.kind {
-                for id in ids {
-                    let i = self.cell_types.len();
-                    if self.declare(id, NameKind::CellType(i)) {
-                        self.cell_types.push(id.name.clone());
-                    }
+        if let Some(item) = find(&|k| matches!(k, ItemKind::CellTypes(_)))
+            && let ItemKind::CellTypes(ids) = &item.kind
+        {
+            for id in ids {
+                let i = self.cell_types.len();
+                if self.declare(id, NameKind::CellType(i)) {
+                    self.cell_types.push(id.name.clone());
                 }
-                if ids.is_empty() {
-                    self.report(
+            }
+            if ids.is_empty() {
+                self.report(
                         err("pm::empty", "`cell types` lists no type")
                             .at(item.span, "empty")
                             .help("name the types, e.g. `cell types { founder, growing }`, or leave the block out"),
                     );
-                }
             }
         }
         let implicit_type = self.cell_types.is_empty();
@@ -611,54 +611,54 @@ impl<'a> Checker<'a> {
         let mut attr_given: HashMap<String, Span> = HashMap::new();
         // Distributions are evaluated once the params are known.
         let mut attr_defs: Vec<(usize, &ast::AttrDef)> = Vec::new();
-        if let Some(item) = find(&|k| matches!(k, ItemKind::Cells(_))) {
-            if let ItemKind::Cells(defs) = &item.kind {
-                for def in defs {
-                    if BUILTIN_CELL_ATTRS.contains(&def.name.name.as_str()) {
-                        self.report(
-                            err(
-                                "pm::reserved-name",
-                                format!("`{}` is a built-in cell attribute", def.name.name),
-                            )
-                            .at(def.name.span, "computed by the engine, cannot be set here")
-                            .help("choose another name for your attribute"),
-                        );
-                        continue;
-                    }
-                    if let Some(first) = attr_given.get(&def.name.name) {
-                        let first = *first;
-                        self.report(
-                            err(
-                                "pm::duplicate-name",
-                                format!("cell attribute `{}` is defined twice", def.name.name),
-                            )
-                            .at(def.name.span, "defined again here")
-                            .also(first, "first defined here"),
-                        );
-                        continue;
-                    }
-                    attr_given.insert(def.name.name.clone(), def.name.span);
-                    let idx = match self
-                        .cell_attr_names
-                        .iter()
-                        .position(|n| *n == def.name.name)
-                    {
-                        Some(i) => i,
-                        None => {
-                            let i = self.cell_attr_names.len();
-                            if !self.declare(&def.name, NameKind::CellAttr(i)) {
-                                continue;
-                            }
-                            self.cell_attr_names.push(def.name.name.clone());
-                            cell_attrs.push(CellAttrDef {
-                                name: def.name.name.clone(),
-                                init: CellValue::Sampled(Distribution::Constant(0.0)),
-                            });
-                            i
-                        }
-                    };
-                    attr_defs.push((idx, def));
+        if let Some(item) = find(&|k| matches!(k, ItemKind::Cells(_)))
+            && let ItemKind::Cells(defs) = &item.kind
+        {
+            for def in defs {
+                if BUILTIN_CELL_ATTRS.contains(&def.name.name.as_str()) {
+                    self.report(
+                        err(
+                            "pm::reserved-name",
+                            format!("`{}` is a built-in cell attribute", def.name.name),
+                        )
+                        .at(def.name.span, "computed by the engine, cannot be set here")
+                        .help("choose another name for your attribute"),
+                    );
+                    continue;
                 }
+                if let Some(first) = attr_given.get(&def.name.name) {
+                    let first = *first;
+                    self.report(
+                        err(
+                            "pm::duplicate-name",
+                            format!("cell attribute `{}` is defined twice", def.name.name),
+                        )
+                        .at(def.name.span, "defined again here")
+                        .also(first, "first defined here"),
+                    );
+                    continue;
+                }
+                attr_given.insert(def.name.name.clone(), def.name.span);
+                let idx = match self
+                    .cell_attr_names
+                    .iter()
+                    .position(|n| *n == def.name.name)
+                {
+                    Some(i) => i,
+                    None => {
+                        let i = self.cell_attr_names.len();
+                        if !self.declare(&def.name, NameKind::CellAttr(i)) {
+                            continue;
+                        }
+                        self.cell_attr_names.push(def.name.name.clone());
+                        cell_attrs.push(CellAttrDef {
+                            name: def.name.name.clone(),
+                            init: CellValue::Sampled(Distribution::Constant(0.0)),
+                        });
+                        i
+                    }
+                };
+                attr_defs.push((idx, def));
             }
         }
         for item in &m.items {
@@ -747,30 +747,31 @@ impl<'a> Checker<'a> {
         let mut kinetics = Vec::new();
         let mut declared = std::collections::HashSet::new();
         for item in &m.items {
-            if let ItemKind::Kinetic { name, value } = &item.kind {
-                if self.kinetic_names.contains(&name.name) && declared.insert(name.name.clone()) {
-                    let (inside, outside) = self.region_value(value, false, name);
-                    let k = Coefficient {
-                        name: name.name.clone(),
-                        inside,
-                        outside,
-                        span: item.span,
-                    };
-                    self.kinetic_uniform
-                        .push(k.is_uniform().then_some(k.outside));
-                    kinetics.push(k);
-                }
+            if let ItemKind::Kinetic { name, value } = &item.kind
+                && self.kinetic_names.contains(&name.name)
+                && declared.insert(name.name.clone())
+            {
+                let (inside, outside) = self.region_value(value, false, name);
+                let k = Coefficient {
+                    name: name.name.clone(),
+                    inside,
+                    outside,
+                    span: item.span,
+                };
+                self.kinetic_uniform
+                    .push(k.is_uniform().then_some(k.outside));
+                kinetics.push(k);
             }
         }
         let mut species = Vec::new();
         let mut declared = std::collections::HashSet::new();
         for item in &m.items {
-            if let ItemKind::Species { name, items } = &item.kind {
-                if self.species_names.contains(&name.name) && declared.insert(name.name.clone()) {
-                    if let Some(s) = self.species(name, items, item.span) {
-                        species.push(s);
-                    }
-                }
+            if let ItemKind::Species { name, items } = &item.kind
+                && self.species_names.contains(&name.name)
+                && declared.insert(name.name.clone())
+                && let Some(s) = self.species(name, items, item.span)
+            {
+                species.push(s);
             }
         }
 
@@ -1838,10 +1839,10 @@ impl<'a> Checker<'a> {
     ) -> T {
         let Some(s) = s else { return default };
         let names: Vec<&str> = choices.iter().map(|c| c.0).collect();
-        if let ExprKind::Name(id) = &s.value.kind {
-            if let Some(&(_, v)) = choices.iter().find(|c| c.0 == id.name) {
-                return v;
-            }
+        if let ExprKind::Name(id) = &s.value.kind
+            && let Some(&(_, v)) = choices.iter().find(|c| c.0 == id.name)
+        {
+            return v;
         }
         let shown = match &s.value.kind {
             ExprKind::Name(id) => format!("`{}`", id.name),
@@ -2206,18 +2207,18 @@ impl<'a> Checker<'a> {
                 } else {
                     Some(a[2].0)
                 };
-                if let Some(m) = max {
-                    if m < mean {
-                        bad(
-                            self,
-                            a[2].1,
-                            format!(
-                                "the cap max = {m} is below the mean {mean}: most draws would be rejected"
-                            ),
-                            "use a cap above the mean, e.g. twice the mean",
-                        );
-                        return None;
-                    }
+                if let Some(m) = max
+                    && m < mean
+                {
+                    bad(
+                        self,
+                        a[2].1,
+                        format!(
+                            "the cap max = {m} is below the mean {mean}: most draws would be rejected"
+                        ),
+                        "use a cap above the mean, e.g. twice the mean",
+                    );
+                    return None;
                 }
                 Some(Distribution::LogNormal { mean, cv, max })
             }
@@ -2850,21 +2851,21 @@ impl<'a> Checker<'a> {
                         None
                     }
                     Some(at) => {
-                        if let Some(t) = time {
-                            if at > t.end {
-                                self.report(
-                                    Diagnostic::warning(
-                                        "pm::never",
-                                        format!(
-                                            "event `{}` at t = {} is after the end of the run (t = {})",
-                                            name.name,
-                                            short(at),
-                                            short(t.end)
-                                        ),
-                                    )
-                                    .at(e.span, "never reached"),
-                                );
-                            }
+                        if let Some(t) = time
+                            && at > t.end
+                        {
+                            self.report(
+                                Diagnostic::warning(
+                                    "pm::never",
+                                    format!(
+                                        "event `{}` at t = {} is after the end of the run (t = {})",
+                                        name.name,
+                                        short(at),
+                                        short(t.end)
+                                    ),
+                                )
+                                .at(e.span, "never reached"),
+                            );
                         }
                         Some(Trigger::At(at))
                     }
@@ -3263,7 +3264,8 @@ impl<'a> Checker<'a> {
         let f = field.name.as_str();
         let a = &mut self.arena;
         let mut get = |attr| a.input(Input::Cell(who, attr));
-        let v = match f {
+
+        match f {
             "area" => Val::F(get(CellAttr::Area)),
             "perimeter" => Val::F(get(CellAttr::Perimeter)),
             "type" => Val::T(get(CellAttr::Type)),
@@ -3332,8 +3334,7 @@ impl<'a> Checker<'a> {
                     return Val::Err;
                 }
             }
-        };
-        v
+        }
     }
 
     /// Lowers an expression, and reports a constant that folding made infinite or NaN from
@@ -3837,18 +3838,18 @@ impl<'a> Checker<'a> {
 
     fn call(&mut self, call: &ast::Call, scope: Scope) -> Val {
         let f = call.name.name.as_str();
-        if let Some(a) = call.args.iter().find(|a| a.name.is_some()) {
-            if FUNCTIONS.contains(&f) {
-                self.report(
-                    err(
-                        "pm::unknown-argument",
-                        format!("`{f}` takes its arguments by position"),
-                    )
-                    .at(a.span, "named argument")
-                    .help(format!("write `{f}(...)` without names")),
-                );
-                return Val::Err;
-            }
+        if let Some(a) = call.args.iter().find(|a| a.name.is_some())
+            && FUNCTIONS.contains(&f)
+        {
+            self.report(
+                err(
+                    "pm::unknown-argument",
+                    format!("`{f}` takes its arguments by position"),
+                )
+                .at(a.span, "named argument")
+                .help(format!("write `{f}(...)` without names")),
+            );
+            return Val::Err;
         }
         let arity = |n: usize| -> (usize, usize) { (n, n) };
         let (lo, hi) = match f {

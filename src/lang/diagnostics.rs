@@ -198,7 +198,7 @@ const LISTED: usize = 12;
 
 /// A "did you mean" hint when a candidate is close, however many there are; otherwise the list
 /// of what is allowed, or of the 12 closest when there are more.
-pub fn suggest<'a>(name: &str, candidates: &[&'a str], what: &str) -> Option<String> {
+pub fn suggest(name: &str, candidates: &[&str], what: &str) -> Option<String> {
     if let Some(c) = did_you_mean(name, candidates.iter().copied()) {
         return Some(format!("did you mean `{c}`?"));
     }

@@ -509,11 +509,11 @@ fn syntax_error(err: &pest::error::Error<Rule>, source: &str, offset: usize) -> 
         }
     }
     let mut words = tidy_words(words);
-    if words == [Word::Token("=".into())] {
-        if let Some(p) = missing_operator(source, pos) {
-            pos = p;
-            words = vec![Word::Kind(AN_OPERATOR)];
-        }
+    if words == [Word::Token("=".into())]
+        && let Some(p) = missing_operator(source, pos)
+    {
+        pos = p;
+        words = vec![Word::Kind(AN_OPERATOR)];
     }
 
     // The parser fails on the line of a block keyword that an unfinished expression took as
@@ -521,10 +521,10 @@ fn syntax_error(err: &pest::error::Error<Rule>, source: &str, offset: usize) -> 
     let line_begin = source[..pos].rfind('\n').map_or(0, |i| i + 1);
     let indent =
         source[line_begin..].len() - source[line_begin..].trim_start_matches([' ', '\t']).len();
-    if line_begin + indent < pos {
-        if let Some(d) = unfinished_before(source, line_begin + indent) {
-            return d;
-        }
+    if line_begin + indent < pos
+        && let Some(d) = unfinished_before(source, line_begin + indent)
+    {
+        return d;
     }
 
     let (end, found) = found_token(source, pos);
@@ -780,26 +780,25 @@ fn syntax_hint(
     }
     // A new block while a block is still open: its `}` is missing.
     let line_start = source[..pos].trim_end_matches([' ', '\t']);
-    if BLOCK_KEYWORDS.contains(&found) && (line_start.is_empty() || line_start.ends_with('\n')) {
-        if let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '{') {
-            return (
-                Some(format!(
-                    "`{found}` starts a new block, but the `{{` on line {} is not closed yet: add `}}` before `{found}`",
-                    line_of(source, at)
-                )),
-                Some((Span::new(at, at + 1), "this `{` is not closed".into())),
-            );
-        }
+    if BLOCK_KEYWORDS.contains(&found)
+        && (line_start.is_empty() || line_start.ends_with('\n'))
+        && let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '{')
+    {
+        return (
+            Some(format!(
+                "`{found}` starts a new block, but the `{{` on line {} is not closed yet: add `}}` before `{found}`",
+                line_of(source, at)
+            )),
+            Some((Span::new(at, at + 1), "this `{` is not closed".into())),
+        );
     }
-    if found == "if" || found == "else" {
-        if expects(A_NAME) {
-            return (
-                Some(format!(
-                    "`{found}` is a keyword and cannot be used as a name"
-                )),
-                None,
-            );
-        }
+    if (found == "if" || found == "else") && expects(A_NAME) {
+        return (
+            Some(format!(
+                "`{found}` is a keyword and cannot be used as a name"
+            )),
+            None,
+        );
     }
     if before.ends_with('=') && expects(AN_EXPRESSION) {
         return (
@@ -853,16 +852,16 @@ fn syntax_hint(
         };
         return (Some(help), None);
     }
-    if expects_token(")") {
-        if let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '(') {
-            return (
-                Some(format!(
-                    "the `(` on line {} is not closed: add the missing `)`",
-                    line_of(source, at)
-                )),
-                Some((Span::new(at, at + 1), "this `(` has no `)`".into())),
-            );
-        }
+    if expects_token(")")
+        && let Some(&(at, _)) = open.iter().rev().find(|&&(_, c)| c == '(')
+    {
+        return (
+            Some(format!(
+                "the `(` on line {} is not closed: add the missing `)`",
+                line_of(source, at)
+            )),
+            Some((Span::new(at, at + 1), "this `(` has no `)`".into())),
+        );
     }
     if expects_token("at") && expects_token("when") {
         return (
@@ -882,15 +881,16 @@ fn syntax_hint(
         // The words of the statement before the `=` that is missing.
         let stmt_start = before.rfind(['\n', ';', '{']).map_or(0, |i| i + 1);
         let head: Vec<&str> = before[stmt_start..].split_whitespace().collect();
-        if let ["boundary", side] = head[..] {
-            if !found.is_empty() && found != "}" {
-                return (
-                    Some(format!(
-                        "a boundary condition is written `boundary {side} = {found}(...)`"
-                    )),
-                    None,
-                );
-            }
+        if let ["boundary", side] = head[..]
+            && !found.is_empty()
+            && found != "}"
+        {
+            return (
+                Some(format!(
+                    "a boundary condition is written `boundary {side} = {found}(...)`"
+                )),
+                None,
+            );
         }
         if !key.is_empty() && !found.is_empty() && found != "}" {
             return (
@@ -905,10 +905,10 @@ fn syntax_hint(
             None,
         );
     }
-    if let Some(op) = before.chars().last().filter(|c| "+-*/^<>&|!".contains(*c)) {
-        if expects(AN_EXPRESSION) {
-            return (Some(format!("`{op}` needs a value after it")), None);
-        }
+    if let Some(op) = before.chars().last().filter(|c| "+-*/^<>&|!".contains(*c))
+        && expects(AN_EXPRESSION)
+    {
+        return (Some(format!("`{op}` needs a value after it")), None);
     }
     (None, None)
 }

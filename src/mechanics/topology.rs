@@ -374,10 +374,12 @@ pub fn divide_all(
     let n = t.cell_count();
     let mut out = Vec::new();
     for p in 0..n {
-        if !t.rigid[p] && areas[p] > max_area(p) && t.range(p).len() >= 6 {
-            if let Some(q) = divide(t, p, time, params, streams) {
-                out.push((p, q));
-            }
+        if !t.rigid[p]
+            && areas[p] > max_area(p)
+            && t.range(p).len() >= 6
+            && let Some(q) = divide(t, p, time, params, streams)
+        {
+            out.push((p, q));
         }
     }
     out

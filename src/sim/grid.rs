@@ -557,7 +557,7 @@ impl GridState {
     ) -> Result<bool, StageError> {
         // With chemistry_dt > dt the chemistry steps at the end of every `every`-th step,
         // covering the interval just ended.
-        if step % self.every != 0 {
+        if !step.is_multiple_of(self.every) {
             return Ok(false);
         }
         let t0 = t - self.chem_dt * self.substeps as f64;

@@ -200,13 +200,13 @@ fn write_cells(path: &Path, engine: &mut Engine) -> io::Result<()> {
                     Some(t.columns[layout.attr[i]].clone())
                 } else if let Some(s) = ir.species.iter().position(|s| s.name == other) {
                     Some(t.columns[layout.conc[s]].clone())
-                } else if let Some(k) = ir.kinetics.iter().position(|k| k.name == other) {
-                    Some(match layout.kinetic[k] {
-                        Some(c) => t.columns[c].clone(),
-                        None => vec![ir.kinetics[k].outside; n],
-                    })
                 } else {
-                    None
+                    ir.kinetics.iter().position(|k| k.name == other).map(|k| {
+                        match layout.kinetic[k] {
+                            Some(c) => t.columns[c].clone(),
+                            None => vec![ir.kinetics[k].outside; n],
+                        }
+                    })
                 }
             }
         };

@@ -82,7 +82,7 @@ pub fn run(
             manifest(engine, &format!("failed: {e}"))?;
             return Err(e.into());
         }
-        if engine.step % every == 0 {
+        if engine.step.is_multiple_of(every) {
             let k = engine.step / every;
             frame(engine, folder, request, k)?;
             manifest(engine, "running")?;
@@ -176,7 +176,7 @@ pub fn apply_time(
         time.end = end;
         if frames.is_none() {
             // Keep the frame spacing; the last frame is at the end.
-            if time.steps % time.every != 0 {
+            if !time.steps.is_multiple_of(time.every) {
                 let asked = time.frames.max(1);
                 let target = time.steps.div_ceil(asked).max(1);
                 let every = crate::ir::model::largest_divisor_at_most(time.steps, target);
@@ -195,7 +195,7 @@ pub fn apply_time(
         }
     }
     if let Some(frames) = frames {
-        if frames == 0 || time.steps % frames != 0 {
+        if frames == 0 || !time.steps.is_multiple_of(frames) {
             return Err(format!(
                 "--frames {frames} does not divide the {} steps into whole frames",
                 time.steps

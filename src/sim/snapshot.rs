@@ -58,7 +58,7 @@ pub fn snapshot(e: &mut Engine) -> Result<String, NumericalFailure> {
     out.push('\n');
     while e.step < e.total_steps() {
         e.advance()?;
-        if e.step % every == 0 {
+        if e.step.is_multiple_of(every) {
             out.push_str(&frame_line(e));
             out.push('\n');
         }
