@@ -254,6 +254,9 @@ struct Checker<'a> {
     kinetic_names: Vec<String>,
     /// The value of each kinetic coefficient that is the same inside and outside cells.
     kinetic_uniform: Vec<Option<f64>>,
+    /// Per kinetic coefficient given by an expression: that expression (cell scope), which a
+    /// cell rule reading the coefficient evaluates in place (no step's lag behind the cell).
+    kinetic_expr: Vec<Option<Handle>>,
     cell_types: Vec<String>,
     cell_attr_names: Vec<String>,
     /// How many lowered subexpressions have folded to a constant that is not finite: a value
@@ -410,6 +413,7 @@ impl<'a> Checker<'a> {
             species_names: Vec::new(),
             kinetic_names: Vec::new(),
             kinetic_uniform: Vec::new(),
+            kinetic_expr: Vec::new(),
             cell_types: Vec::new(),
             cell_attr_names: Vec::new(),
             nonfinite: 0,
@@ -760,6 +764,10 @@ impl<'a> Checker<'a> {
                 };
                 self.kinetic_uniform
                     .push(k.is_uniform().then_some(k.outside));
+                self.kinetic_expr.push(match k.inside {
+                    CellValue::Expr(h) => Some(h),
+                    CellValue::Sampled(_) => None,
+                });
                 kinetics.push(k);
             }
         }
@@ -3187,6 +3195,12 @@ impl<'a> Checker<'a> {
                     && self.kinetic_uniform.get(i).copied().flatten().is_some() =>
             {
                 Val::F(self.arena.constant(self.kinetic_uniform[i].unwrap()))
+            }
+            Some(NameKind::Kinetic(i))
+                if scope == Scope::Cell
+                    && self.kinetic_expr.get(i).copied().flatten().is_some() =>
+            {
+                Val::F(self.kinetic_expr[i].unwrap())
             }
             Some(NameKind::Kinetic(i)) => match scope {
                 Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),

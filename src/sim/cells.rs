@@ -11,7 +11,8 @@ use crate::mechanics::random::{self, Purpose, Streams};
 pub struct Layout {
     /// Per cell attribute (`ir.cell_attrs`).
     pub attr: Vec<usize>,
-    /// Per kinetic coefficient: the column of its value inside the cell, if it is not uniform.
+    /// Per kinetic coefficient: the column of its value inside the cell, if it is not uniform
+    /// (for one given by an expression, the cell kernel's output column).
     pub kinetic: Vec<Option<usize>>,
     /// Per species: the column of its diffusivity inside the cell, if it is not uniform.
     pub diffusivity: Vec<Option<usize>>,
@@ -74,20 +75,42 @@ impl Layout {
             n - 1
         };
         let attr = ir.cell_attrs.iter().map(|_| next()).collect();
-        let kinetic = ir
+        // A coefficient given by an expression is a cell kernel output: it lives in that
+        // output's column (below), so that rules, contact rules and outputs read its value.
+        let kinetic: Vec<Option<usize>> = ir
             .kinetics
             .iter()
-            .map(|k| (!k.is_uniform()).then(&mut next))
+            .map(|k| matches!(k.inside, CellValue::Sampled(_) if !k.is_uniform()).then(&mut next))
             .collect();
-        let diffusivity = ir
+        let diffusivity: Vec<Option<usize>> = ir
             .species
             .iter()
-            .map(|s| (!s.diffusivity.is_uniform()).then(&mut next))
+            .map(|s| {
+                let d = &s.diffusivity;
+                matches!(d.inside, CellValue::Sampled(_) if !d.is_uniform()).then(&mut next)
+            })
             .collect();
         let conc = ir.species.iter().map(|_| next()).collect();
         let grad_x = ir.species.iter().map(|_| next()).collect();
         let grad_y = ir.species.iter().map(|_| next()).collect();
-        let rule = rule_outputs.iter().map(|r| (r.clone(), next())).collect();
+        let rule: Vec<(String, usize)> = rule_outputs.iter().map(|r| (r.clone(), next())).collect();
+        let column_of = |name: &str| rule.iter().find(|(n, _)| n == name).map(|(_, c)| *c);
+        let kinetic = kinetic
+            .into_iter()
+            .zip(&ir.kinetics)
+            .map(|(col, k)| match k.inside {
+                CellValue::Expr(_) => column_of(&k.name),
+                CellValue::Sampled(_) => col,
+            })
+            .collect();
+        let diffusivity = diffusivity
+            .into_iter()
+            .zip(&ir.species)
+            .map(|(col, s)| match s.diffusivity.inside {
+                CellValue::Expr(_) => column_of(&s.diffusivity.name),
+                CellValue::Sampled(_) => col,
+            })
+            .collect();
         Layout {
             attr,
             kinetic,

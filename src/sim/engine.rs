@@ -6,7 +6,9 @@ use super::exec::{KernelRef, Kernels};
 use super::grid::{GridState, StageError};
 use super::plan::Plan;
 use crate::ir::expr::{CellAttr, CellRef, Input};
-use crate::ir::model::{Action, CellRuleKind, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger};
+use crate::ir::model::{
+    Action, CellRuleKind, CellValue, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger,
+};
 use crate::jit::kernel::{Output, Role, Slot, SlotMut};
 use crate::mechanics::forces::Walls;
 use crate::mechanics::params::{Field, PairField};
@@ -221,6 +223,10 @@ impl Engine {
             timers: StageTimers::default(),
             grid: None,
         };
+        if e.plan.mechanics {
+            // The coefficients given by expressions, which the first scatter reads.
+            e.cell_rules(true);
+        }
         if e.plan.grid {
             let mut g = GridState::new(&e.ir, &e.plan, &e.kernels, &e.tissue)
                 .map_err(SetupError::Unsupported)?;
@@ -230,7 +236,13 @@ impl Engine {
             e.grid = Some(g);
             e.gather().map_err(SetupError::Numerical)?;
         }
-        e.couple().map_err(SetupError::Numerical)?;
+        if e.plan.cell_rules {
+            e.couple().map_err(SetupError::Numerical)?;
+        } else if e.plan.mechanics {
+            // Every rule is a constant (the plan has no per-step stage for them): set once
+            // here; a division copies the values to both daughters.
+            e.cell_rules(false);
+        }
         Ok(e)
     }
 
@@ -297,7 +309,7 @@ impl Engine {
     fn couple(&mut self) -> Result<(), NumericalFailure> {
         if self.plan.cell_rules {
             let clock = Instant::now();
-            self.cell_rules();
+            self.cell_rules(false);
             self.counters.cell_rules += 1;
             self.timers.rules += clock.elapsed();
             self.check_rules()?;
@@ -571,8 +583,10 @@ impl Engine {
         }
     }
 
-    /// Runs the cell kernel and stores its outputs in the rule columns; applies `type`.
-    fn cell_rules(&mut self) {
+    /// Runs the cell kernel and stores its outputs in the rule columns; applies `type`. With
+    /// `coefficients_only`, stores only the coefficients given by expressions (at the start,
+    /// before the first scatter and gather: the rules may read what the gather brings).
+    fn cell_rules(&mut self, coefficients_only: bool) {
         let Some(k) = self.kernels.get(Role::Cell) else {
             return;
         };
@@ -581,12 +595,27 @@ impl Engine {
             return;
         }
         let outs = self.run_per_cell(&k, n);
+        let ir = &self.ir;
+        let is_coefficient = |name: &str| {
+            ir.kinetics
+                .iter()
+                .any(|c| c.name == name && matches!(c.inside, CellValue::Expr(_)))
+                || ir.species.iter().any(|s| {
+                    s.diffusivity.name == name && matches!(s.diffusivity.inside, CellValue::Expr(_))
+                })
+        };
         for (name, o) in &k.kernel.outputs {
+            if coefficients_only && !is_coefficient(name) {
+                continue;
+            }
             let col = self.layout.rule(name).expect("a column per output");
             match *o {
                 Output::Const(v) => self.tissue.columns[col].fill(v),
                 Output::Slot(s) => self.tissue.columns[col].copy_from_slice(&outs[s]),
             }
+        }
+        if coefficients_only {
+            return;
         }
         if let Some(col) = self.layout.rule(CellRuleKind::Type.name()) {
             let types = self.ir.cell_types.len().max(1) as u32;

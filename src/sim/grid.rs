@@ -141,7 +141,8 @@ impl GridState {
             .iter()
             .enumerate()
             .map(|(i, k)| {
-                (!k.is_uniform() && reads(kernels, Input::Kinetic(i as u32)))
+                let shown = ir.output.grid.contains(&k.name);
+                (!k.is_uniform() && (shown || reads(kernels, Input::Kinetic(i as u32))))
                     .then(|| vec![k.outside; n])
             })
             .collect();

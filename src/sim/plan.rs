@@ -105,6 +105,18 @@ impl Plan {
                 }
             }
         }
+        // Grid outputs that show the cells.
+        for name in &ir.output.grid {
+            if name == "parent" || name == "inside" {
+                scatter_why.push(format!("the grid output shows `{name}`"));
+            } else if ir
+                .kinetics
+                .iter()
+                .any(|k| k.name == *name && !k.is_uniform())
+            {
+                scatter_why.push(format!("the grid output shows kinetic {name}"));
+            }
+        }
         let mut gather = vec![Gather::default(); ir.species.len()];
         for role in [Role::Cell, Role::Pair, Role::Remove] {
             if let Some(k) = by_role(role) {
@@ -188,7 +200,7 @@ impl Plan {
             match cell_kernel {
                 Some(k) if mechanics => format!("{} computed values per cell", k.computed.len()),
                 _ if !ir.cell_rules.is_empty() && mechanics => {
-                    "every rule is a constant (folded)".into()
+                    "every rule is a constant (folded): set once at the start".into()
                 }
                 _ => "no cell rules".into(),
             },

@@ -1,0 +1,249 @@
+//! What a model's text means, end to end: folded (constant) rules are applied, coefficients
+//! given by expressions are read with their values everywhere, and grid outputs that show
+//! the cells get the cells. Each case is a small model whose right answer follows from the
+//! language reference (docs/language.md) by hand.
+
+use polymorph::io::vtk_read::{read_vtp, read_vts};
+use polymorph::lang::check::{Options, check_source};
+use polymorph::sim::engine::Engine;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn engine(source: &str) -> Engine {
+    let file = root().join("models/inline.pm");
+    let checked = check_source(source, &file, &Options::default());
+    let ir = checked
+        .ir
+        .unwrap_or_else(|| panic!("model does not check: {:?}", checked.diagnostics));
+    Engine::new(ir, 1, true).unwrap()
+}
+
+fn advance(e: &mut Engine, steps: usize) {
+    for _ in 0..steps {
+        e.advance().unwrap();
+    }
+}
+
+/// Runs the model with the binary into a fresh folder (JIT, or the interpreter with
+/// `--no-jit`) and returns the folder.
+fn run(name: &str, source: &str, extra: &[&str]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pm-semantics-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("model.pm");
+    std::fs::write(&model, source).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+        .args([
+            "run",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+/// How many grid nodes of frame `frame` hold each value of `field`.
+fn grid_counts(out: &Path, frame: usize, field: &str) -> BTreeMap<String, usize> {
+    let g = read_vts(&out.join(format!("grid_{frame:06}.vts"))).unwrap();
+    let a = g
+        .field(field)
+        .unwrap_or_else(|| panic!("no grid field {field}"));
+    let mut counts = BTreeMap::new();
+    for v in a.scalars() {
+        *counts.entry(format!("{v}")).or_insert(0) += 1;
+    }
+    counts
+}
+
+// ---------------------------------------------------------------------------------------
+// Rules that are constants
+
+const CONSTANT_RULES: &str = "model constant_rules
+param G = 50
+time { dt = 1e-4; steps = 10; frames = 1 }
+domain { x = -4 .. 4; y = -4 .. 4; dx = 0.25 }
+tissue { circle(radius: 1, vertices: 20) }
+cell types { p, q }
+mechanics { growth_threshold = 0 }
+rules { type = q; growth_rate = G; max_area = 5; acceleration = vec(2000, 0) }
+";
+
+#[test]
+fn rules_that_are_all_constants_are_applied_from_the_first_step() {
+    let mut e = engine(CONSTANT_RULES);
+    assert!(
+        !e.plan.cell_rules,
+        "the case needs every rule folded: {:?}",
+        e.plan
+    );
+    let a0 = e.tissue.target_area[0];
+    let x0 = e.tissue.centroid(0).0;
+    advance(&mut e, 10);
+    let t = &e.tissue;
+    // max_area = 5 > the cell's area pi: no division (max_area read as 0 divided every step).
+    assert_eq!(t.cell_count(), 1, "the cell divided");
+    assert_eq!(t.cell_type[0], 1, "type = q is the second type");
+    // A0 += G dt while A > beta A0 (beta = 0 here): ten steps of 1e-4 add 0.05.
+    let grown = t.target_area[0] - a0;
+    let expected = 10.0 * 50.0 * 1e-4;
+    assert!(
+        (grown - expected).abs() < 1e-12,
+        "target area grew by {grown}, expected {expected}"
+    );
+    // The acceleration pushes the cell towards +x.
+    assert!(
+        t.centroid(0).0 > x0,
+        "the cell did not move: {}",
+        t.centroid(0).0
+    );
+}
+
+#[test]
+fn a_folded_rule_gives_the_same_run_as_the_same_rule_computed() {
+    // `+ 0 * cell.area` keeps every rule from folding: the two runs must agree bit for bit.
+    let computed = CONSTANT_RULES
+        .replace("max_area = 5", "max_area = 5 + 0 * cell.area")
+        .replace("model constant_rules", "model computed_rules");
+    let mut a = engine(CONSTANT_RULES);
+    let mut b = engine(&computed);
+    assert!(b.plan.cell_rules, "the second model computes its rules");
+    advance(&mut a, 10);
+    advance(&mut b, 10);
+    assert_eq!(a.tissue.x, b.tissue.x);
+    assert_eq!(a.tissue.y, b.tissue.y);
+    assert_eq!(a.tissue.target_area, b.tissue.target_area);
+    assert_eq!(a.tissue.cell_type, b.tissue.cell_type);
+}
+
+// ---------------------------------------------------------------------------------------
+// Coefficients given by an expression
+
+const KINETIC_EXPRESSION: &str = "model kinetic_expression
+time { dt = 1e-4; steps = 20; frames = 2 }
+domain { x = -4 .. 4; y = -4 .. 4; dx = 0.5 }
+tissue { circle(radius: 1, vertices: 20) }
+cells { m = 7; growth_rate = 0 }
+kinetic ke { inside = cell.m * 2 }
+species s { }
+rules { max_area = ke + 1 }
+output { cells = [m, ke]; grid = [ke] }
+";
+
+#[test]
+fn a_cell_rule_reads_a_kinetic_coefficient_given_by_an_expression() {
+    // ke = 2 m = 14, so max_area = 15: the cell (area about pi) must not divide. Read as 0
+    // (max_area 1), it divided at the first step.
+    let mut e = engine(KINETIC_EXPRESSION);
+    advance(&mut e, 20);
+    assert_eq!(e.tissue.cell_count(), 1, "the cell divided");
+    let col = e.layout.rule("max_area").expect("a max_area column");
+    assert_eq!(e.tissue.columns[col], vec![15.0]);
+}
+
+#[test]
+fn a_kinetic_coefficient_given_by_an_expression_is_written_with_its_value() {
+    for (name, extra) in [("jit", &[][..]), ("interpreter", &["--no-jit"][..])] {
+        let out = run(&format!("kinetic-{name}"), KINETIC_EXPRESSION, extra);
+        for frame in 0..=2 {
+            let c = read_vtp(&out.join(format!("cells_{frame:06}.vtp"))).unwrap();
+            let ke = c.cell_array("ke").expect("a ke array").scalars();
+            assert_eq!(ke, vec![14.0], "{name}, frame {frame}: per-cell ke");
+            // On the grid: 14 at the nodes inside the cell from t = 0 on, 0 outside.
+            let counts = grid_counts(&out, frame, "ke");
+            assert_eq!(counts.len(), 2, "{name}, frame {frame}: {counts:?}");
+            assert!(counts["14"] > 0 && counts["0"] > counts["14"], "{counts:?}");
+        }
+    }
+}
+
+#[test]
+fn a_contact_rule_reads_a_kinetic_coefficient_given_by_an_expression() {
+    // Two cells pulled apart: with a.ke = 14 the rule gives adhesion 1e6 and they stay in
+    // contact; read as 0 there is no adhesion and they separate.
+    let source = |rule: &str| {
+        format!(
+            "model pulled
+time {{ dt = 1e-4; steps = 300; frames = 1 }}
+domain {{ x = -4 .. 4; y = -4 .. 4; dx = 0.5 }}
+tissue {{ hexagonal(rows: 2, cols: 1, size: 1) }}
+cells {{ max_area = 100; growth_rate = 0; m = 7 }}
+kinetic ke {{ inside = cell.m * 2 }}
+rules {{ acceleration = vec(0, if cell.index == 0 {{ -3000 }} else {{ 3000 }}) }}
+contact {{ adhesion = {rule} }}
+"
+        )
+    };
+    let gap = |rule: &str| {
+        let mut e = engine(&source(rule));
+        advance(&mut e, 300);
+        let t = &e.tissue;
+        let (ra, rb) = (t.range(0), t.range(1));
+        let mut best = f64::INFINITY;
+        for i in ra.clone() {
+            for j in rb.clone() {
+                best = best.min((t.x[i] - t.x[j]).hypot(t.y[i] - t.y[j]));
+            }
+        }
+        best
+    };
+    let by_expression = gap("if a.ke > 1 { 1e6 } else { 0 }");
+    let stuck = gap("1e6");
+    let apart = gap("0");
+    assert!(
+        apart > 10.0 * stuck,
+        "the check has no teeth: {apart} vs {stuck}"
+    );
+    assert_eq!(by_expression, stuck, "a.ke read as something other than 14");
+}
+
+// ---------------------------------------------------------------------------------------
+// Grid outputs that show the cells
+
+#[test]
+fn grid_outputs_of_parent_inside_and_a_kinetic_show_the_cells_without_any_reaction() {
+    // No reaction reads a cell: only the outputs ask for the cells on the grid.
+    let out = run(
+        "grid-cells",
+        "model grid_cells
+time { dt = 1e-4; steps = 1; frames = 1 }
+domain { x = -4 .. 4; y = -4 .. 4; dx = 0.5 }
+tissue { circle(radius: 1, vertices: 20) }
+cells { max_area = 100 }
+kinetic kc { inside = 3; outside = 0.5 }
+species s { }
+output { grid = [parent, inside, kc] }
+",
+        &[],
+    );
+    for frame in 0..=1 {
+        let parent = grid_counts(&out, frame, "parent");
+        let inside = grid_counts(&out, frame, "inside");
+        let kc = grid_counts(&out, frame, "kc");
+        // Nodes 0.5 apart in the unit disc: the 9 at (0.5 i, 0.5 j), |i|, |j| <= 1, and
+        // some of the 4 at distance 1, on the 20-gon's corners.
+        let n = parent.get("0").copied().unwrap_or(0);
+        assert!(
+            (9..=13).contains(&n),
+            "frame {frame}: {n} nodes in the cell: {parent:?}"
+        );
+        assert_eq!(parent.len(), 2, "frame {frame}: {parent:?}");
+        assert_eq!(inside.get("1"), Some(&n), "frame {frame}: {inside:?}");
+        assert_eq!(kc.get("3"), Some(&n), "frame {frame}: {kc:?}");
+        assert_eq!(kc.get("0.5"), Some(&(17 * 17 - n)), "frame {frame}: {kc:?}");
+    }
+}
