@@ -39,9 +39,15 @@ fn example(name: &str, end: f64, frames: u64) -> Counters {
 /// Scatter and gather at the start and after every step; no velocity field (no species of
 /// these examples is advected).
 fn coupled_without_advection(c: &Counters, steps: u64) {
+    coupled_without_advection_removing(c, steps, 0);
+}
+
+/// The same, with `removal_events` events that removed cells (each scatters once more, so
+/// that the frame shows the cells left).
+fn coupled_without_advection_removing(c: &Counters, steps: u64, removal_events: u64) {
     assert_eq!(c.steps, steps);
     assert_eq!(c.mechanics, steps);
-    assert_eq!(c.scatter, steps + 1);
+    assert_eq!(c.scatter, steps + 1 + removal_events);
     assert_eq!(c.gather, steps + 1);
     assert_eq!(c.velocity, 0, "no species is advected");
     assert_eq!(c.cell_rules, steps + 1);
@@ -115,7 +121,7 @@ fn nutrient_growth() {
 fn wound_healing() {
     // Past the wound at t = 0.5.
     let c = example("wound_healing", 0.6, 6);
-    coupled_without_advection(&c, 6000);
+    coupled_without_advection_removing(&c, 6000, 1);
     assert_eq!(c.events_fired, 1, "the wound at t = 0.5");
     assert!(c.removals >= 5, "the wound removes cells");
 }

@@ -247,3 +247,103 @@ output { grid = [parent, inside, kc] }
         assert_eq!(kc.get("0.5"), Some(&(17 * 17 - n)), "frame {frame}: {kc:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// When events fire
+
+fn param(e: &Engine, name: &str) -> f64 {
+    let i = e.ir.params.iter().position(|p| p.name == name).unwrap();
+    e.params[i]
+}
+
+#[test]
+fn an_event_at_0_fires_before_the_first_step() {
+    // dq/dt = Q, explicit Euler with dt = 1: q gains Q per step. With `at 0` setting Q = 100
+    // before the first step, q reads 100, 200, 300 (it read 1, 101, 201).
+    let mut e = engine(
+        "model at_zero
+param Q = 1
+time { dt = 1; steps = 3; frames = 3 }
+domain { x = 0 .. 1; y = 0 .. 1; dx = 1 }
+tissue { none }
+species q { reaction = Q }
+event z at 0 { set Q = 100 }
+",
+    );
+    assert_eq!(param(&e, "Q"), 100.0, "not fired at t = 0");
+    for k in 1..=3 {
+        e.advance().unwrap();
+        let q = e.fields()[0];
+        assert!(q.iter().all(|&v| v == 100.0 * k as f64), "step {k}: {q:?}");
+    }
+}
+
+#[test]
+fn an_event_between_two_steps_fires_at_the_first_step_after_its_time() {
+    // dt = 0.1: `at 0.35` is due at t = 0.4 (step 4), not at the nearer t = 0.3. `at 0.3`,
+    // on a step, fires at step 3 although 3 * 0.1 = 0.30000000000000004.
+    let mut e = engine(
+        "model between
+param A = 0
+param B = 0
+time { dt = 0.1; steps = 5; frames = 5 }
+domain { x = 0 .. 1; y = 0 .. 1; dx = 1 }
+tissue { none }
+species q { reaction = A + B }
+event a at 0.35 { set A = 1 }
+event b at 0.3 { set B = 1 }
+",
+    );
+    for step in 1..=5 {
+        e.advance().unwrap();
+        assert_eq!(
+            param(&e, "A"),
+            (step >= 4) as u8 as f64,
+            "A after step {step}"
+        );
+        assert_eq!(
+            param(&e, "B"),
+            (step >= 3) as u8 as f64,
+            "B after step {step}"
+        );
+    }
+}
+
+#[test]
+fn after_a_removal_every_grid_node_points_at_a_cell_that_covers_it() {
+    use polymorph::mechanics::tissue::point_in_polygon;
+    let mut e = engine(
+        "model removal
+time { dt = 1e-4; steps = 20; frames = 2 }
+domain { x = -4 .. 4; y = -4 .. 4; dx = 0.2 }
+tissue { hexagonal(rows: 3, cols: 3, size: 0.8) }
+cells { max_area = 100; growth_rate = 0 }
+species s { }
+output { grid = [parent] }
+event cut at 1e-3 { remove cells where cell.index < 4 }
+",
+    );
+    for _ in 0..10 {
+        e.advance().unwrap();
+    }
+    assert_eq!(e.tissue.cell_count(), 5, "the event removed four cells");
+    let g = e.grid.as_ref().unwrap();
+    let parent = g.coupling.as_ref().unwrap().parent();
+    let grid = *g.chem.grid();
+    let mut covered = 0;
+    for (node, &p) in parent.iter().enumerate() {
+        if p == polymorph::coupling::NO_PARENT {
+            continue;
+        }
+        let p = p as usize;
+        assert!(p < 5, "node {node} points at cell {p} of 5");
+        let r = e.tissue.range(p);
+        let (x, y) = (grid.x(node % grid.nx), grid.y(node / grid.nx));
+        assert!(
+            point_in_polygon(&e.tissue.x[r.clone()], &e.tissue.y[r], x, y),
+            "node {node} at ({x}, {y}) is not in cell {p}"
+        );
+        covered += 1;
+    }
+    assert!(covered > 20, "only {covered} nodes in cells");
+}

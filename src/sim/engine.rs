@@ -243,6 +243,11 @@ impl Engine {
             // here; a division copies the values to both daughters.
             e.cell_rules(false);
         }
+        // Events due at t = 0 (`at 0`, a condition that already holds) fire before the
+        // first step.
+        if e.plan.events {
+            e.events().map_err(SetupError::Numerical)?;
+        }
         Ok(e)
     }
 
@@ -465,7 +470,7 @@ impl Engine {
         self.couple()?;
         if self.plan.events {
             let clock = Instant::now();
-            self.events();
+            self.events()?;
             self.timers.events += clock.elapsed();
         }
         Ok(())
@@ -681,9 +686,11 @@ impl Engine {
         }
     }
 
-    /// Fires the events whose time or condition has come.
-    fn events(&mut self) {
+    /// Fires the events whose time or condition has come. A removal re-scatters the grid, so
+    /// that the frame written now shows the cells that are left.
+    fn events(&mut self) -> Result<(), NumericalFailure> {
         let dt = self.ir.time.dt;
+        let mut removed_any = false;
         let n_events = self.ir.events.len();
         let mut global: Option<Vec<(String, f64)>> = None;
         for e in 0..n_events {
@@ -691,7 +698,8 @@ impl Engine {
                 continue;
             }
             let due = match &self.ir.events[e].trigger {
-                Trigger::At(at) => self.time + 0.5 * dt >= *at,
+                // The first step that ends at or after `at` (less round-off in step * dt).
+                Trigger::At(at) => self.time >= *at - 1e-9 * dt,
                 Trigger::When(_) => {
                     let g = global.get_or_insert_with(|| self.eval_global());
                     let key = format!("{}.when", self.ir.events[e].name);
@@ -726,12 +734,19 @@ impl Engine {
                         let removed = keep.iter().filter(|&&k| !k).count();
                         self.tissue.retain_cells(&keep);
                         self.counters.removals += removed as u64;
+                        removed_any |= removed > 0;
                     }
                 }
             }
             // A removal or a new param value changes what the rules see.
             global = None;
         }
+        if removed_any && let Some(mut g) = self.grid.take() {
+            let r = self.scatter_into(&mut g);
+            self.grid = Some(g);
+            r?;
+        }
+        Ok(())
     }
 
     /// The event kernel's outputs (global scope) by name.
