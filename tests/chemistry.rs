@@ -949,3 +949,166 @@ fn the_default_scene_bounds_from_check_drive_the_guard() {
     );
     assert!(err.to_string().contains("is 0.569"), "{err}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Time-dependent boundary values through the engine
+
+/// An engine for a model text (no tissue files).
+fn engine(source: &str) -> polymorph::sim::engine::Engine {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/inline.pm");
+    let checked = polymorph::lang::check::check_source(
+        source,
+        &file,
+        &polymorph::lang::check::Options::default(),
+    );
+    let ir = checked
+        .ir
+        .unwrap_or_else(|| panic!("model does not check: {:?}", checked.diagnostics));
+    polymorph::sim::engine::Engine::new(ir, 1, true).unwrap()
+}
+
+fn chem(e: &polymorph::sim::engine::Engine) -> &Chemistry {
+    &e.grid.as_ref().expect("a grid").chem
+}
+
+/// The west nodes hold the boundary value at the field's time: at t = 0 (before any step)
+/// and after every step, not the value of the step's start.
+#[test]
+fn dirichlet_sides_hold_the_value_at_the_fields_time() {
+    for numerics in [
+        "",
+        "numerics { chemistry_dt = 0.125 }",
+        "numerics { diffusion = adi }",
+    ] {
+        let mut e = engine(&format!(
+            "model lag
+time {{ dt = 0.5; steps = 4; frames = 4 }}
+domain {{ x = 0 .. 1; y = 0 .. 1; dx = 1 }}
+species b {{ boundary west = dirichlet(10 + t) }}
+species c {{ initial = 3; boundary east = dirichlet(1) }}
+output {{ grid = [b, c] }}
+{numerics}"
+        ));
+        for step in 0..=4 {
+            let g = *chem(&e).grid();
+            let t = e.time;
+            for j in 0..g.ny {
+                let b = chem(&e).concentration(0)[g.index(0, j)];
+                assert_eq!(b, 10.0 + t, "`{numerics}`: west node {j} at t = {t}");
+                let c = chem(&e).concentration(1)[g.index(g.nx - 1, j)];
+                assert_eq!(c, 1.0, "`{numerics}`: constant east node {j} at t = {t}");
+            }
+            if step < 4 {
+                e.advance().unwrap();
+            }
+        }
+    }
+}
+
+/// c = 1 + 2 t + (x^2 + y^2) / 2 solves dc/dt = D lap c with D = 1, and the explicit scheme
+/// reproduces it to round-off (the 5-point Laplacian is exact for quadratics and forward
+/// Euler for a solution linear in t) if, and only if, every step sees the Dirichlet values
+/// at its own start time. Time-dependent values on all four sides, with one chemistry step
+/// per mechanics step, four per step, one per two steps, and automatic sub-steps.
+#[test]
+fn time_dependent_dirichlet_is_exact_for_the_explicit_scheme() {
+    let exact = |t: f64, x: f64, y: f64| 1.0 + 2.0 * t + 0.5 * (x * x + y * y);
+    for (dt, steps, numerics) in [
+        (0.01, 40, ""),
+        (0.04, 10, "numerics { chemistry_dt = 0.01 }"),
+        (0.005, 80, "numerics { chemistry_dt = 0.01 }"),
+        (0.04, 10, "numerics { substep = on }"),
+    ] {
+        let mut e = engine(&format!(
+            "model exact
+time {{ dt = {dt}; steps = {steps}; frames = 1 }}
+domain {{ x = 0 .. 1; y = 0 .. 1; dx = 0.25 }}
+species c {{
+  diffusivity = 1
+  initial = 1 + 0.5 * (x * x + y * y)
+  boundary all = dirichlet(1 + 2 * t + 0.5 * (x * x + y * y))
+}}
+output {{ grid = [c] }}
+{numerics}"
+        ));
+        let mut worst: f64 = 0.0;
+        for _ in 0..=steps {
+            let ch = chem(&e);
+            let g = *ch.grid();
+            // The field's time: the engine's, or the last chemistry step's when the
+            // chemistry steps every other mechanics step.
+            let t = ch.time();
+            assert!(
+                e.time - t < dt * 1.5,
+                "`{numerics}`: chemistry at {t}, engine at {}",
+                e.time
+            );
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    let err = (ch.concentration(0)[g.index(i, j)] - exact(t, g.x(i), g.y(j))).abs();
+                    assert!(
+                        err < 1e-12,
+                        "`{numerics}`: node ({i}, {j}) at t = {t} is off by {err}"
+                    );
+                    worst = worst.max(err);
+                }
+            }
+            if e.step < steps {
+                e.advance().unwrap();
+            }
+        }
+        assert!((chem(&e).time() - e.time).abs() < 1e-12);
+        eprintln!("`{numerics}`: worst error {worst:e}");
+    }
+}
+
+/// Max error against `exact` of the model above at t = 0.8 with `scheme` and `steps` steps.
+fn implicit_dirichlet_error(scheme: &str, steps: usize) -> f64 {
+    let exact = |t: f64, x: f64, y: f64| 1.0 + 2.0 * t + 0.5 * (x * x + y * y);
+    let dt = 0.8 / steps as f64;
+    let mut e = engine(&format!(
+        "model exact
+time {{ dt = {dt}; steps = {steps}; frames = 1 }}
+domain {{ x = 0 .. 1; y = 0 .. 1; dx = 0.125 }}
+species c {{
+  diffusivity = 1
+  initial = 1 + 0.5 * (x * x + y * y)
+  boundary all = dirichlet(1 + 2 * t + 0.5 * (x * x + y * y))
+}}
+output {{ grid = [c] }}
+numerics {{ diffusion = {scheme} }}"
+    ));
+    for _ in 0..steps {
+        e.advance().unwrap();
+    }
+    let ch = chem(&e);
+    let g = *ch.grid();
+    let mut worst: f64 = 0.0;
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let err = ch.concentration(0)[g.index(i, j)] - exact(e.time, g.x(i), g.y(j));
+            worst = worst.max(err.abs());
+        }
+    }
+    worst
+}
+
+/// The implicit sweeps hold the Dirichlet nodes at the step's start value while they solve
+/// for the step's end, so a time-dependent value costs them an error of about (dg/dt) dt:
+/// first order in time (ADI too, which is second order with constant values), and the error
+/// halves with dt. The same solution as above, at t = 0.8.
+#[test]
+fn time_dependent_dirichlet_is_first_order_for_the_implicit_schemes() {
+    let steps = [16usize, 32, 64, 128];
+    let h: Vec<f64> = steps.iter().map(|&n| 0.8 / n as f64).collect();
+    for scheme in ["lod", "adi"] {
+        let err: Vec<f64> = steps
+            .iter()
+            .map(|&n| implicit_dirichlet_error(scheme, n))
+            .collect();
+        let p = order(&h, &err);
+        assert!((0.9..1.25).contains(&p), "{scheme}: order {p} from {err:?}");
+        // About one step's change of the boundary value (dg/dt = 2), not more.
+        assert!(err[3] < 2.0 * 2.0 * h[3], "{scheme}: {err:?}");
+    }
+}

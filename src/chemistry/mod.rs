@@ -527,6 +527,18 @@ impl Chemistry {
         Ok(())
     }
 
+    /// Sets the nodes of every Dirichlet side to the given values (corners: the later side in
+    /// west, east, south, north order wins), as a step does at its start and end. The engine
+    /// uses it on the initial field and at the end of each chemistry interval, so that the
+    /// fields hold the boundary values of their own time.
+    pub fn impose_dirichlet(&mut self, inputs: &StepInputs) -> Result<(), ChemistryError> {
+        self.validate(inputs)?;
+        for (s, sp) in inputs.species.iter().enumerate() {
+            operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+        }
+        Ok(())
+    }
+
     /// The first non-finite value, as an error naming species, node, place and time.
     pub fn check_finite(&self) -> Result<(), ChemistryError> {
         for (s, c) in self.conc.iter().enumerate() {

@@ -233,6 +233,7 @@ impl Engine {
             e.scatter_into(&mut g).map_err(SetupError::Numerical)?;
             g.initial(&e.kernels, &e.params);
             g.boundaries(&e.ir, &e.kernels, &e.params, 0.0, true);
+            g.impose_boundaries(&e.ir);
             e.grid = Some(g);
             e.gather().map_err(SetupError::Numerical)?;
         }

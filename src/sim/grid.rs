@@ -50,11 +50,43 @@ pub enum StageError {
 /// Boundary values per species and side (Dirichlet values or Neumann derivatives).
 type SideValues = Vec<[Option<Vec<f64>>; 4]>;
 
+/// The nodes of the four sides, one side after the other (west, east, south, north): where
+/// the boundary kernel is evaluated.
+#[derive(Debug, Clone, Default)]
+struct SideNodes {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    /// Side k's nodes are `start[k] .. start[k + 1]`.
+    start: [usize; 5],
+}
+
+impl SideNodes {
+    fn new(g: &Grid) -> SideNodes {
+        let mut s = SideNodes::default();
+        for (k, side) in Side::ALL.iter().enumerate() {
+            s.start[k] = s.x.len();
+            for m in 0..g.side_len(*side) {
+                let (i, j) = match side {
+                    Side::West => (0, m),
+                    Side::East => (g.nx - 1, m),
+                    Side::South => (m, 0),
+                    Side::North => (m, g.ny - 1),
+                };
+                s.x.push(g.x(i));
+                s.y.push(g.y(j));
+            }
+        }
+        s.start[4] = s.x.len();
+        s
+    }
+}
+
 pub struct GridState {
     pub chem: Chemistry,
     pub coupling: Option<Coupling>,
     pub nodes: NodeArrays,
     sides: SideValues,
+    side_nodes: SideNodes,
     /// Whether the boundary values change with time or params (else computed once).
     sides_vary: bool,
     /// Chemistry steps per mechanics step (>= 1), or mechanics steps per chemistry step.
@@ -208,6 +240,7 @@ impl GridState {
             coupling,
             nodes,
             sides,
+            side_nodes: SideNodes::new(&grid),
             sides_vary,
             substeps,
             every,
@@ -436,7 +469,8 @@ impl Reactions for NodeReactions<'_> {
 unsafe impl Sync for NodeReactions<'_> {}
 
 impl GridState {
-    /// The Dirichlet values and Neumann derivatives on every side at time `t`.
+    /// The Dirichlet values and Neumann derivatives on every side at time `t` (only the
+    /// `first` time when they depend on neither time nor params).
     pub fn boundaries(
         &mut self,
         ir: &ModelIr,
@@ -445,74 +479,18 @@ impl GridState {
         t: f64,
         first: bool,
     ) {
-        if !first && !self.sides_vary {
-            return;
+        if first || self.sides_vary {
+            eval_sides(&mut self.sides, &self.side_nodes, ir, kernels, params, t);
         }
-        let g = *self.chem.grid();
-        // The nodes of the four sides, one after the other.
-        let mut xs = Vec::new();
-        let mut ys = Vec::new();
-        let mut start = [0usize; 5];
-        for (k, side) in Side::ALL.iter().enumerate() {
-            start[k] = xs.len();
-            let len = g.side_len(*side);
-            for m in 0..len {
-                let (i, j) = match side {
-                    Side::West => (0, m),
-                    Side::East => (g.nx - 1, m),
-                    Side::South => (m, 0),
-                    Side::North => (m, g.ny - 1),
-                };
-                xs.push(g.x(i));
-                ys.push(g.y(j));
-            }
-        }
-        start[4] = xs.len();
-        let Some(k) = kernels.get(Role::Boundary) else {
-            // Every value is a constant: the kernel spec was folded away entirely.
-            for (s, sp) in ir.species.iter().enumerate() {
-                for side in 0..4 {
-                    if let (Some(v), Boundary::Dirichlet(h) | Boundary::Neumann(h)) =
-                        (&mut self.sides[s][side], &sp.boundaries[side])
-                    {
-                        v.fill(ir.arena.as_const(*h).unwrap_or(0.0));
-                    }
-                }
-            }
-            return;
-        };
-        let n = xs.len();
-        let slots: Vec<Slot> = k
-            .kernel
-            .inputs
-            .iter()
-            .map(|&i| match i {
-                Input::X => Slot::array(&xs),
-                Input::Y => Slot::array(&ys),
-                Input::Time => Slot::broadcast(&t),
-                Input::Param(p) => Slot::broadcast(&params[p as usize]),
-                other => unreachable!("{other:?} in a boundary kernel"),
-            })
-            .collect();
-        let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-        // SAFETY: every slot covers the n side nodes.
-        unsafe { k.run(&slots, &out_slots, n) };
-        for (s, sp) in ir.species.iter().enumerate() {
-            for (side_k, side) in Side::ALL.iter().enumerate() {
-                let Some(v) = &mut self.sides[s][side_k] else {
-                    continue;
-                };
-                let name = format!("{}.{}", sp.name, side.name());
-                match k.kernel.output(&name) {
-                    Some(Output::Const(c)) => v.fill(c),
-                    Some(Output::Slot(j)) => {
-                        v.copy_from_slice(&outs[j][start[side_k]..start[side_k + 1]])
-                    }
-                    None => {}
-                }
-            }
-        }
+    }
+
+    /// Sets the Dirichlet sides of every field to the present side values (from the last
+    /// [`GridState::boundaries`]): on the initial field, so that t = 0 shows them too.
+    pub fn impose_boundaries(&mut self, ir: &ModelIr) {
+        let inputs = step_inputs(ir, &self.nodes, &self.sides);
+        self.chem
+            .impose_dirichlet(&inputs)
+            .expect("the side values fit the grid");
     }
 
     /// The exponential scheme's decay rates -dR/dc per node (reference interpreter).
@@ -572,40 +550,14 @@ impl GridState {
             chem,
             nodes,
             sides,
+            side_nodes,
+            sides_vary,
             substeps,
             chem_dt,
             model_bounds,
             ..
         } = self;
-        let species: Vec<SpeciesInputs> = ir
-            .species
-            .iter()
-            .enumerate()
-            .map(|(s, sp)| SpeciesInputs {
-                diffusivity: match &nodes.diffusivity[s] {
-                    Some(a) => NodeValues::PerNode(a),
-                    None => NodeValues::Uniform(sp.diffusivity.outside),
-                },
-                anisotropy: sp.anisotropy,
-                decay: match &nodes.decay[s] {
-                    Some(a) => NodeValues::PerNode(a),
-                    None => NodeValues::Uniform(0.0),
-                },
-                boundaries: std::array::from_fn(|k| match (&sp.boundaries[k], &sides[s][k]) {
-                    (Boundary::Dirichlet(_), Some(v)) => BoundaryCondition::Dirichlet(v),
-                    (Boundary::Neumann(_), Some(v)) => BoundaryCondition::Neumann(v),
-                    _ => BoundaryCondition::ZeroFlux,
-                }),
-                advected: sp.advection && !nodes.vx.is_empty(),
-            })
-            .collect();
-        let inputs = StepInputs {
-            species,
-            velocity: (!nodes.vx.is_empty()).then(|| Velocity {
-                vx: &nodes.vx,
-                vy: &nodes.vy,
-            }),
-        };
+        let inputs = step_inputs(ir, nodes, sides);
         let interval = *chem_dt * *substeps as f64;
         // The guard: D and |v| as they are now; the decay rate as the model can produce it
         // (the explicit reaction step never sees a decay array).
@@ -627,13 +579,33 @@ impl GridState {
         let reactions = kernels
             .get(Role::Node)
             .map(|k| NodeReactions { k, nodes, params });
-        chem.advance(
-            interval,
-            *substeps * sub,
-            &inputs,
-            reactions.as_ref().map(|r| r as &dyn Reactions),
-        )
-        .map_err(|e| StageError::Other(e.to_string()))?;
+        let reactions = reactions.as_ref().map(|r| r as &dyn Reactions);
+        let n = *substeps * sub;
+        let failed = |e: crate::chemistry::ChemistryError| StageError::Other(e.to_string());
+        if !*sides_vary {
+            // The solver imposes the (constant) Dirichlet values at each step's start and end.
+            chem.advance(interval, n, &inputs, reactions)
+                .map_err(failed)?;
+        } else {
+            // Each step sees the boundary values at its own start, and the field ends with
+            // the values at the interval's end t (what the frame and the gather show).
+            drop(inputs);
+            let h = interval / n as f64;
+            for k in 0..n {
+                // Times from the interval's start, as `Chemistry::advance` counts them.
+                let tk = t0 + k as f64 * h;
+                if k > 0 {
+                    eval_sides(sides, side_nodes, ir, kernels, params, tk);
+                }
+                chem.set_time(tk);
+                chem.step(h, &step_inputs(ir, nodes, sides), reactions)
+                    .map_err(failed)?;
+            }
+            chem.set_time(t0 + n as f64 * h);
+            eval_sides(sides, side_nodes, ir, kernels, params, t);
+            chem.impose_dirichlet(&step_inputs(ir, nodes, sides))
+                .map_err(failed)?;
+        }
         if let Err(crate::chemistry::ChemistryError::NonFinite {
             species,
             i,
@@ -651,6 +623,103 @@ impl GridState {
             });
         }
         Ok(true)
+    }
+}
+
+/// The boundary kernel at the side nodes at time `t`, into `sides`.
+fn eval_sides(
+    sides: &mut SideValues,
+    at: &SideNodes,
+    ir: &ModelIr,
+    kernels: &Kernels,
+    params: &[f64],
+    t: f64,
+) {
+    let Some(k) = kernels.get(Role::Boundary) else {
+        // Every value is a constant: the kernel spec was folded away entirely.
+        for (s, sp) in ir.species.iter().enumerate() {
+            for side in 0..4 {
+                if let (Some(v), Boundary::Dirichlet(h) | Boundary::Neumann(h)) =
+                    (&mut sides[s][side], &sp.boundaries[side])
+                {
+                    v.fill(ir.arena.as_const(*h).unwrap_or(0.0));
+                }
+            }
+        }
+        return;
+    };
+    let n = at.x.len();
+    let slots: Vec<Slot> = k
+        .kernel
+        .inputs
+        .iter()
+        .map(|&i| match i {
+            Input::X => Slot::array(&at.x),
+            Input::Y => Slot::array(&at.y),
+            Input::Time => Slot::broadcast(&t),
+            Input::Param(p) => Slot::broadcast(&params[p as usize]),
+            other => unreachable!("{other:?} in a boundary kernel"),
+        })
+        .collect();
+    let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
+    let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
+    // SAFETY: every slot covers the n side nodes.
+    unsafe { k.run(&slots, &out_slots, n) };
+    let start = at.start;
+    for (s, sp) in ir.species.iter().enumerate() {
+        for (side_k, side) in Side::ALL.iter().enumerate() {
+            let Some(v) = &mut sides[s][side_k] else {
+                continue;
+            };
+            let name = format!("{}.{}", sp.name, side.name());
+            match k.kernel.output(&name) {
+                Some(Output::Const(c)) => v.fill(c),
+                Some(Output::Slot(j)) => {
+                    v.copy_from_slice(&outs[j][start[side_k]..start[side_k + 1]])
+                }
+                None => {}
+            }
+        }
+    }
+}
+
+/// The solver's inputs of every species: diffusivities, decay rates and boundary values.
+fn species_inputs<'a>(
+    ir: &ModelIr,
+    nodes: &'a NodeArrays,
+    sides: &'a SideValues,
+) -> Vec<SpeciesInputs<'a>> {
+    ir.species
+        .iter()
+        .enumerate()
+        .map(|(s, sp)| SpeciesInputs {
+            diffusivity: match &nodes.diffusivity[s] {
+                Some(a) => NodeValues::PerNode(a),
+                None => NodeValues::Uniform(sp.diffusivity.outside),
+            },
+            anisotropy: sp.anisotropy,
+            decay: match &nodes.decay[s] {
+                Some(a) => NodeValues::PerNode(a),
+                None => NodeValues::Uniform(0.0),
+            },
+            boundaries: std::array::from_fn(|k| match (&sp.boundaries[k], &sides[s][k]) {
+                (Boundary::Dirichlet(_), Some(v)) => BoundaryCondition::Dirichlet(v),
+                (Boundary::Neumann(_), Some(v)) => BoundaryCondition::Neumann(v),
+                _ => BoundaryCondition::ZeroFlux,
+            }),
+            advected: sp.advection && !nodes.vx.is_empty(),
+        })
+        .collect()
+}
+
+/// A chemistry step's inputs: [`species_inputs`] and the node velocities.
+fn step_inputs<'a>(ir: &ModelIr, nodes: &'a NodeArrays, sides: &'a SideValues) -> StepInputs<'a> {
+    StepInputs {
+        species: species_inputs(ir, nodes, sides),
+        velocity: (!nodes.vx.is_empty()).then(|| Velocity {
+            vx: &nodes.vx,
+            vy: &nodes.vy,
+        }),
     }
 }
 
