@@ -1501,16 +1501,10 @@ impl<'a> Checker<'a> {
                         );
                         let (rows, cols, size) = (rows? as usize, cols? as usize, size?);
                         let (x, y) = (centre(a[3].0), centre(a[4].0));
-                        // Pointy-top hexagons of circumradius s are sqrt(3) s wide and 2 s
-                        // tall; a row holds `cols` of them side by side (centres sqrt(3) s
-                        // apart), rows are 1.5 s apart, and every other row is shifted by half
-                        // a cell (sqrt(3) s / 2). Centred on (x, y), the sheet spans
-                        //   x +- (cols + 1/2) sqrt(3) s / 2   (with the half-cell shift; for
-                        //                                      one row this bounds it),
-                        //   y +- (3 rows + 1) s / 4           (= (rows - 1) 1.5 s / 2 + s).
-                        let hw = (cols as f64 + 0.5) * 3f64.sqrt() * size / 2.0;
-                        let hh = (3.0 * rows as f64 + 1.0) * size / 4.0;
-                        let extent = [x - hw, x + hw, y - hh, y + hh];
+                        // The sheet's outline as the engine generates it (the hexagons
+                        // touching, gap 0: the cells shrunk by the edge thickness lie inside).
+                        let extent =
+                            crate::mechanics::Tissue::hexagonal_extent(rows, cols, size, x, y, 0.0);
                         let what = format!(
                             "the hexagonal sheet of {rows} x {cols} cells of size {}",
                             short(size)

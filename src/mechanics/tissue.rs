@@ -35,6 +35,16 @@ pub struct Tissue {
     pub next_birth_id: u64,
 }
 
+/// How far, in inradii, the outermost centres of a hexagonal sheet lie from its middle in x:
+/// cols - 1/2 with the half-cell shift of the odd rows, cols - 1 for a single row.
+fn hexagonal_back(rows: usize, cols: usize) -> f64 {
+    if rows >= 2 {
+        cols as f64 - 0.5
+    } else {
+        cols as f64 - 1.0
+    }
+}
+
 impl Tissue {
     pub fn new() -> Self {
         Tissue {
@@ -118,9 +128,10 @@ impl Tissue {
     }
 
     /// A sheet of `rows` x `cols` pointy-top hexagons of circumradius `size`, odd rows shifted
-    /// by half a cell, centred on (cx, cy). Neighbours are separated by `gap` (cells are
-    /// separate polygons: touching edges would sit inside each other's repulsion zone), and
-    /// each edge is split so that no edge is longer than `max_edge`.
+    /// by half a cell, centred on (cx, cy): its bounding box is
+    /// [`Tissue::hexagonal_extent`]. Neighbours are separated by `gap` (cells are separate
+    /// polygons: touching edges would sit inside each other's repulsion zone), and each edge
+    /// is split so that no edge is longer than `max_edge`.
     pub fn hexagonal(
         rows: usize,
         cols: usize,
@@ -135,11 +146,12 @@ impl Tissue {
         // Shrinking the circumradius by gap / sqrt(3) moves each edge in by gap / 2.
         let r = size - gap / 3f64.sqrt();
         let per_edge = (r / max_edge).ceil().max(1.0) as usize;
+        // The centres of a row span (cols - 1) 2 r_in; with two rows or more the odd rows add
+        // the half-cell shift r_in, which the sheet's centre splits between its two sides.
+        let back = hexagonal_back(rows, cols);
         for j in 0..rows {
             for i in 0..cols {
-                let x0 = (i as f64 + 0.5 * (j % 2) as f64) * 2.0 * r_in
-                    - (cols as f64 - 0.5) * r_in
-                    + cx;
+                let x0 = (i as f64 + 0.5 * (j % 2) as f64) * 2.0 * r_in - back * r_in + cx;
                 let y0 = j as f64 * 1.5 * size - (rows as f64 - 1.0) * 0.75 * size + cy;
                 let mut xs = Vec::new();
                 let mut ys = Vec::new();
@@ -158,6 +170,28 @@ impl Tissue {
             }
         }
         t
+    }
+
+    /// The bounding box `[x0, x1, y0, y1]` of [`Tissue::hexagonal`]'s vertices: x +- ((cols
+    /// + 1/2) sqrt(3) size / 2 - gap / 2) with two rows or more, x +- (cols sqrt(3) size / 2 -
+    /// gap / 2) with one (no shifted row), and y +- ((rows - 1) 3 size / 4 + size - gap /
+    /// sqrt(3)). With `gap` = 0 this is the outline of the sheet of touching hexagons, which
+    /// the checker holds against the domain: it contains the sheet for any gap >= 0.
+    pub fn hexagonal_extent(
+        rows: usize,
+        cols: usize,
+        size: f64,
+        cx: f64,
+        cy: f64,
+        gap: f64,
+    ) -> [f64; 4] {
+        let r_in = size * 3f64.sqrt() / 2.0;
+        let r = size - gap / 3f64.sqrt();
+        // The outermost centres are `back` r_in from the middle; a hexagon's vertices reach
+        // r cos(30 degrees) to either side of its centre and r above and below it.
+        let hw = hexagonal_back(rows, cols) * r_in + r * 3f64.sqrt() / 2.0;
+        let hh = (rows as f64 - 1.0) * 0.75 * size + r;
+        [cx - hw, cx + hw, cy - hh, cy + hh]
     }
 
     pub fn area(&self, p: usize) -> f64 {
@@ -349,6 +383,97 @@ mod tests {
         assert_eq!(t.columns[0], vec![0.0, 2.0]);
         assert_eq!(t.offsets, vec![0, 6, 14]);
         assert_eq!(t.birth_id, vec![0, 2]);
+    }
+
+    /// The bounding box [x0, x1, y0, y1] of a tissue's vertices.
+    fn bbox(t: &Tissue) -> [f64; 4] {
+        let lo = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        [lo(&t.x), hi(&t.x), lo(&t.y), hi(&t.y)]
+    }
+
+    #[test]
+    fn hexagonal_sheet_is_centred_for_every_shape() {
+        let (cx, cy, size) = (0.7, -1.3, 0.9);
+        for rows in 1..=4 {
+            for cols in 1..=4 {
+                for gap in [0.0, 0.01] {
+                    let t = Tissue::hexagonal(rows, cols, size, cx, cy, gap, 0.2);
+                    assert_eq!(t.cell_count(), rows * cols);
+                    let [x0, x1, y0, y1] = bbox(&t);
+                    let what =
+                        format!("{rows} x {cols}, gap {gap}: x {x0} .. {x1}, y {y0} .. {y1}");
+                    assert!(((x0 + x1) / 2.0 - cx).abs() < 1e-12, "{what}");
+                    assert!(((y0 + y1) / 2.0 - cy).abs() < 1e-12, "{what}");
+                    let e = Tissue::hexagonal_extent(rows, cols, size, cx, cy, gap);
+                    for (a, b) in [x0, x1, y0, y1].iter().zip(e) {
+                        assert!((a - b).abs() < 1e-12, "{what}: the extent is {e:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The checker refuses a sheet outside the domain by the same span: a domain that is the
+    /// extent (gap 0) holds the sheet, one a millionth narrower on any side does not, and the
+    /// refusal reports that span.
+    #[test]
+    fn the_checker_holds_the_generated_span_against_the_domain() {
+        use crate::lang::check::{Options, check_source};
+        let (cx, cy, size) = (0.7, -1.3, 0.9);
+        let file = std::path::Path::new("inline.pm");
+        for rows in 1..=4 {
+            for cols in 1..=4 {
+                let t = Tissue::hexagonal(rows, cols, size, cx, cy, 0.0, 0.2);
+                let e = bbox(&t);
+                let (w, h) = (e[1] - e[0], e[3] - e[2]);
+                let model = |[x0, x1, y0, y1]: [f64; 4]| {
+                    format!(
+                        "model hex\ntime {{ dt = 0.1; steps = 1 }}\n\
+                         domain {{ x = {x0:?} .. {x1:?}; y = {y0:?} .. {y1:?}; dx = {:?}; dy = {:?} }}\n\
+                         tissue {{ hexagonal(rows: {rows}, cols: {cols}, size: {size}, x: {cx}, y: {cy}) }}\n",
+                        x1 - x0,
+                        y1 - y0
+                    )
+                };
+                let checked = check_source(&model(e), file, &Options::default());
+                assert!(
+                    checked.ir.is_some(),
+                    "{rows} x {cols} in its own extent {e:?}: {:?}",
+                    checked.diagnostics
+                );
+                for side in 0..4 {
+                    let mut d = e;
+                    let by = 1e-6 * if side < 2 { w } else { h };
+                    d[side] += if side % 2 == 0 { by } else { -by };
+                    let checked = check_source(&model(d), file, &Options::default());
+                    let refusal = checked
+                        .diagnostics
+                        .iter()
+                        .find(|d| d.code == "pm::tissue-outside")
+                        .unwrap_or_else(|| {
+                            panic!(
+                                "{rows} x {cols}, side {side} moved in: {:?}",
+                                checked.diagnostics
+                            )
+                        });
+                    // Four significant digits, as the message rounds them.
+                    let r4 = |v: f64| format!("{}", format!("{v:.3e}").parse::<f64>().unwrap());
+                    let spans = format!(
+                        "it spans {} .. {} x {} .. {}",
+                        r4(e[0]),
+                        r4(e[1]),
+                        r4(e[2]),
+                        r4(e[3])
+                    );
+                    assert!(
+                        refusal.message.contains(&spans),
+                        "{}: {spans}",
+                        refusal.message
+                    );
+                }
+            }
+        }
     }
 
     #[test]
