@@ -347,3 +347,42 @@ event cut at 1e-3 { remove cells where cell.index < 4 }
     }
     assert!(covered > 20, "only {covered} nodes in cells");
 }
+
+// ---------------------------------------------------------------------------------------
+// Division
+
+#[test]
+fn the_daughter_at_the_mothers_index_keeps_the_mothers_draws_and_the_other_draws_anew() {
+    // language.md §3.6 and physics.md §4: daughter 1, which takes the mother's index, keeps
+    // her drawn values; daughter 2, appended at the end, draws new ones.
+    let mut e = engine(
+        "model draws
+time { dt = 1e-4; steps = 1; frames = 1 }
+domain { x = -4 .. 4; y = -4 .. 4; dx = 0.5 }
+tissue { hexagonal(rows: 2, cols: 1, size: 1) }
+cells { max_area = 2; growth_rate = 0; mot ~ uniform(min: 0, max: 1) }
+",
+    );
+    let col = e.layout.attr[2];
+    let before = e.tissue.columns[col].clone();
+    assert_eq!(before.len(), 2);
+    e.advance().unwrap();
+    assert_eq!(
+        e.tissue.cell_count(),
+        4,
+        "both cells divide at the first step"
+    );
+    let after = &e.tissue.columns[col];
+    assert_eq!(
+        &after[..2],
+        &before[..],
+        "daughters 1 keep the mothers' draws"
+    );
+    for q in 2..4 {
+        assert!(
+            !before.contains(&after[q]),
+            "daughter 2 at {q} has a mother's value {}",
+            after[q]
+        );
+    }
+}

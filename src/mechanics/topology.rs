@@ -227,7 +227,8 @@ pub fn division_axis(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
 
 /// Divides cell `p` (which must have at least 6 vertices) across its long axis. The first
 /// daughter replaces the mother at index `p`, the second is appended; both get new birth ids
-/// and copy the mother's type and columns. Returns the second daughter's index.
+/// (the first daughter the lower) and copy the mother's type and columns. Returns the second
+/// daughter's index.
 pub fn divide(
     t: &mut Tissue,
     p: usize,
@@ -316,12 +317,14 @@ pub fn divide(
     }
     let a0 = t.target_area[p];
     let a0_1 = a0 * a1 / (a1 + a2);
-    // Rebuild: daughter 1 in place of the mother, daughter 2 at the end.
+    // Rebuild: daughter 1 in place of the mother, daughter 2 at the end. Daughter 1 takes
+    // the next birth id and daughter 2 the one after (the engine redraws daughters 2 by it).
+    let first = t.next_birth_id;
+    t.next_birth_id += 1;
     let q = append_like(t, p, &r2, a0 - a0_1, time);
     replace_vertices(t, p, &r1);
     t.target_area[p] = a0_1;
-    t.birth_id[p] = t.next_birth_id;
-    t.next_birth_id += 1;
+    t.birth_id[p] = first;
     t.birth_time[p] = time;
     Some(q)
 }
