@@ -386,3 +386,43 @@ cells { max_area = 2; growth_rate = 0; mot ~ uniform(min: 0, max: 1) }
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// What summary.csv reports
+
+#[test]
+fn the_summary_total_is_the_amount_the_solver_conserves() {
+    // Zero-flux sides, no reaction: the amount of s stays what it was, to round-off. (The
+    // plain node sum times dx dy drifted, 0.31 to 0.20 on a 2 x 2 grid, as the edge nodes
+    // filled.)
+    let out = run(
+        "conserved",
+        "model conserved
+time { dt = 1e-3; steps = 400; frames = 4 }
+domain { x = 0 .. 2; y = 0 .. 1; dx = 0.1 }
+tissue { none }
+species s { diffusivity = 1; initial = if x < 0.5 && y < 0.3 { 1 } else { 0 } }
+",
+        &[],
+    );
+    let text = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "s_total").unwrap();
+    let totals: Vec<f64> = lines
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(totals.len(), 5);
+    // The initial amount by hand: nodes x = 0..0.4 (5, the first on the edge), y = 0..0.2
+    // (3, the first on the edge), each weighted by its own area.
+    let (wx, wy) = (0.05 + 4.0 * 0.1, 0.05 + 2.0 * 0.1);
+    assert!((totals[0] - wx * wy).abs() < 1e-15, "{totals:?}");
+    for t in &totals[1..] {
+        assert!((t - totals[0]).abs() < 1e-12 * totals[0], "{totals:?}");
+    }
+    // It spread: the last frame is not the first.
+    let max_col = header.iter().position(|h| *h == "s_max").unwrap();
+    let last = text.lines().last().unwrap();
+    let max: f64 = last.split(',').nth(max_col).unwrap().parse().unwrap();
+    assert!(max < 0.5, "no diffusion: max {max}");
+}

@@ -262,6 +262,13 @@ impl Engine {
         }
     }
 
+    /// The amount of species `s` on the grid: the integral of its field with each node's
+    /// own area (dx dy inside, half on an edge, a quarter at a corner), the quantity the
+    /// solver conserves with zero-flux sides. 0 without a grid.
+    pub fn amount(&self, s: usize) -> f64 {
+        self.grid.as_ref().map_or(0.0, |g| g.chem.mass(s))
+    }
+
     /// Puts a saved state in place (see [`super::checkpoint`]).
     #[allow(clippy::too_many_arguments)]
     pub fn restore(

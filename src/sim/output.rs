@@ -367,8 +367,7 @@ fn summary_row(engine: &Engine) -> String {
         }
         r.extend(counts.iter().map(|c| c.to_string()));
     }
-    let cell_area = engine.ir.domain.dx * engine.ir.domain.dy;
-    for f in engine.fields() {
+    for (s, f) in engine.fields().into_iter().enumerate() {
         let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
         for &v in f {
             sum += v;
@@ -376,7 +375,7 @@ fn summary_row(engine: &Engine) -> String {
             hi = hi.max(v);
         }
         let mean = sum / f.len().max(1) as f64;
-        r.extend([sum * cell_area, lo, hi, mean].iter().map(|&v| number(v)));
+        r.extend([engine.amount(s), lo, hi, mean].iter().map(|&v| number(v)));
     }
     r.join(",")
 }

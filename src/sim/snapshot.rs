@@ -24,18 +24,16 @@ pub fn frame_line(e: &Engine) -> String {
             parts.push(format!("{name}={n}"));
         }
     }
-    let area = e.ir.domain.dx * e.ir.domain.dy;
-    for (s, f) in e.ir.species.iter().zip(e.fields()) {
-        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
+    for (k, (s, f)) in e.ir.species.iter().zip(e.fields()).enumerate() {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for &v in f {
-            sum += v;
             lo = lo.min(v);
             hi = hi.max(v);
         }
         parts.push(format!(
             "{}: total={} min={} max={}",
             s.name,
-            sig6(sum * area),
+            sig6(e.amount(k)),
             sig6(lo),
             sig6(hi)
         ));

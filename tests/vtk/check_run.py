@@ -8,6 +8,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import vtk
 from vtk.util.numpy_support import vtk_to_numpy
 
@@ -98,7 +99,12 @@ def check(run):
                 if arr.GetNumberOfTuples() != nx * ny:
                     fail(f"{name}: {s} has {arr.GetNumberOfTuples()} values for {nx} x {ny} nodes")
                 c = vtk_to_numpy(arr)
-                total = c.sum() * dx * dy
+                # Each node's own area: half on an edge, a quarter at a corner.
+                wx = np.full(nx, dx)
+                wx[[0, -1]] *= 0.5
+                wy = np.full(ny, dy)
+                wy[[0, -1]] *= 0.5
+                total = float((c.reshape(ny, nx) * np.outer(wy, wx)).sum())
                 if not close(total, float(row[f"{s}_total"]), 1e-9):
                     fail(f"{name}: {s} total {total} vs summary {row[s + '_total']}")
                 if c.min() != float(row[f"{s}_min"]) or c.max() != float(row[f"{s}_max"]):
