@@ -735,7 +735,7 @@ fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
             eprintln!("error: the run stopped: {e}");
             if e.step == 0 {
                 eprintln!(
-                    "  help: the starting state is not a number there: check the species' `initial` (log, sqrt, division) for that place"
+                    "  help: the starting state is not a number there: check that value's expression (log, sqrt, division) for that place and t = 0"
                 );
             } else {
                 eprintln!(

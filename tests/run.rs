@@ -388,6 +388,24 @@ fn a_mechanical_blow_up_stops_with_exit_3_instead_of_remeshing_without_end() {
 }
 
 #[test]
+fn a_boundary_value_that_is_not_a_number_at_t_0_is_named_as_the_boundary() {
+    let d = scratch("nan-boundary");
+    let o = run(&[
+        model("nan_boundary.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(
+        e.contains("the boundary value of species `b` on its west side (`boundary west = dirichlet(...)`) is -inf at step 0 (t = 0)"),
+        "{e}"
+    );
+    assert!(!d.join("grid_000000.vts").exists(), "no frame of -inf");
+}
+
+#[test]
 fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
     let d = scratch("nan-initial");
     let o = run(&[
@@ -401,7 +419,7 @@ fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
     assert!(
         e.contains(
             "the initial value of species `c1` is NaN at step 0 (t = 0) at grid node (0, 0)"
-        ) && e.contains("check the species' `initial`"),
+        ) && e.contains("check that value's expression"),
         "{e}"
     );
     assert!(!d.join("grid_000000.vts").exists(), "no frame of NaN");

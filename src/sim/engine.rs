@@ -7,7 +7,8 @@ use super::grid::{GridState, StageError};
 use super::plan::Plan;
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{
-    Action, CellRuleKind, CellValue, ModelIr, PairRuleKind, Tissue as TissueDef, Trigger,
+    Action, Boundary, CellRuleKind, CellValue, ModelIr, PairRuleKind, Side, Tissue as TissueDef,
+    Trigger,
 };
 use crate::jit::kernel::{Output, Role, Slot, SlotMut};
 use crate::mechanics::forces::Walls;
@@ -498,11 +499,32 @@ impl Engine {
                 ..
             }) = g.chem.check_finite()
         {
+            // A Dirichlet side's node holds the boundary value, not `initial`.
+            let d = &self.ir.domain;
+            let side = [
+                (Side::West, i == 0),
+                (Side::East, i + 1 == d.nx),
+                (Side::South, j == 0),
+                (Side::North, j + 1 == d.ny),
+            ]
+            .into_iter()
+            .filter(|(side, on)| {
+                *on && matches!(
+                    self.ir.species[species].boundaries[*side as usize],
+                    Boundary::Dirichlet(_)
+                )
+            })
+            .last();
+            let name = &self.ir.species[species].name;
             return Err(NumericalFailure {
-                quantity: format!(
-                    "the initial value of species `{}`",
-                    self.ir.species[species].name
-                ),
+                quantity: match side {
+                    Some((side, _)) => format!(
+                        "the boundary value of species `{name}` on its {} side (`boundary {} = dirichlet(...)`)",
+                        side.name(),
+                        side.name()
+                    ),
+                    None => format!("the initial value of species `{name}`"),
+                },
                 value: Some(value),
                 step: self.step,
                 time: self.time,
