@@ -426,3 +426,26 @@ species s { diffusivity = 1; initial = if x < 0.5 && y < 0.3 { 1 } else { 0 } }
     let max: f64 = last.split(',').nth(max_col).unwrap().parse().unwrap();
     assert!(max < 0.5, "no diffusion: max {max}");
 }
+
+#[test]
+fn run_json_gives_the_params_as_the_run_started_and_as_events_left_them() {
+    let out = run(
+        "params",
+        "model params
+param Q = 1
+param R = 3
+time { dt = 1; steps = 3; frames = 3 }
+domain { x = 0 .. 1; y = 0 .. 1; dx = 1 }
+tissue { none }
+species q { reaction = Q }
+event z at 2 { set Q = 100 }
+",
+        &["--set", "Q=2"],
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(json["params"]["Q"], 2.0, "{}", json["params"]);
+    assert_eq!(json["params"]["R"], 3.0);
+    assert_eq!(json["params_now"]["Q"], 100.0, "{}", json["params_now"]);
+    assert_eq!(json["params_now"]["R"], 3.0);
+}

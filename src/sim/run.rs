@@ -108,7 +108,13 @@ fn frame(engine: &mut Engine, folder: &mut RunFolder, request: &Request, k: u64)
 /// The contents of `run.json`.
 pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> serde_json::Value {
     let ir = &engine.ir;
+    // At the start (the model's values after --set), and now (after any event's set).
     let params: serde_json::Map<String, serde_json::Value> = ir
+        .params
+        .iter()
+        .map(|p| (p.name.clone(), serde_json::json!(p.value)))
+        .collect();
+    let params_now: serde_json::Map<String, serde_json::Value> = ir
         .params
         .iter()
         .zip(&engine.params)
@@ -130,6 +136,7 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
         "time": { "dt": ir.time.dt, "end": ir.time.end, "steps": ir.time.steps,
                   "frames": ir.time.frames, "every": ir.time.every },
         "params": params,
+        "params_now": params_now,
         "cell_types": ir.cell_types,
         "plan": engine.plan.effects,
         "counters": engine.counters,
