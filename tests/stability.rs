@@ -474,13 +474,13 @@ fn at_the_default_growth_rate_the_area_deficit_is_the_tensions_rest_deficit() {
 /// What fast growth adds is friction: every vertex feels -cv v against the medium, so a
 /// tissue expanding at relative rate g builds up a pressure ~ cv g R^2 at its centre and its
 /// cells fall behind their rest areas by a fraction that grows with the tissue (measured:
-/// 2 % at 30 cells, 6 % at 120, 8 % at 200, 10 % at about 400). The run stops when the
-/// targets' sum reaches half the walls' 30 x 30 area (t = 1.15, 189 cells, three times the
-/// default scene's tissue; 7.5 % there): beyond that the walls confine the tissue (the
-/// targets' sum passes the domain's area at t = 1.4), which is the squeeze case's business,
-/// and friction alone crosses 10 % at about 400 cells (t = 1.4, with or without walls). At 10 times the
-/// default growth rate "tracks within 10 %" is therefore a statement about tissues of up to
-/// a few hundred cells, not of any size.
+/// 2 % at 25 cells, 6 % at 120, 8 % at 200, 10 % at 320 to 380). The run stops when the
+/// targets' sum reaches half the walls' 30 x 30 area (t = 1.05, 201 cells, seven times the
+/// default scene's tissue; 8.0 % there): beyond that the walls confine the tissue (the
+/// targets' sum passes the domain's area at t = 1.3), which is the squeeze case's business,
+/// and friction alone crosses 10 % at 320 to 380 cells (t = 1.2 to 1.25, with or without
+/// walls). At 10 times the default growth rate "tracks within 10 %" is therefore a
+/// statement about tissues of up to a few hundred cells, not of any size.
 #[test]
 fn fast_growth_total_area_tracks_the_rest_areas_within_10_percent() {
     let worst = fast_growth(10.0, default_ka(), 15_000, Some(0.1));
