@@ -1,6 +1,5 @@
 // The seed program's default scene (PolyMorph, Mueller & Vetter 2025): one cell grows into a
-// tissue of 29 cells (seed 1; 29 to 49 over seeds 1 to 6) while two morphogens diffuse,
-// decay, and steer it.
+// tissue of about 60 cells while two morphogens diffuse, decay, and steer it.
 model morphogen_growth
 
 param T = 10                          // end time; polymorph run ... --set T=20
