@@ -189,23 +189,7 @@ fn blocks_of(kind: Kind) -> Vec<Block> {
 // Models and fragments
 
 /// The words that begin a top-level item of a `.pm` file (`cell` for `cell types`).
-const TOP_LEVEL: &[&str] = &[
-    "model",
-    "param",
-    "time",
-    "domain",
-    "tissue",
-    "cell",
-    "cells",
-    "kinetic",
-    "species",
-    "rules",
-    "contact",
-    "mechanics",
-    "numerics",
-    "event",
-    "output",
-];
+const TOP_LEVEL: &[&str] = polymorph::lang::parse::BLOCK_KEYWORDS;
 
 /// Items that a model may have at most once: a block with two of one of these shows
 /// alternatives (`time { ... end ... }` and `time { ... steps ... }`), each checked alone.

@@ -505,26 +505,9 @@ impl<'a> Checker<'a> {
                 ItemKind::Numerics(_) => "numerics",
                 ItemKind::Output { .. } => "output",
                 ItemKind::Unknown(id) => {
-                    let known = [
-                        "model",
-                        "param",
-                        "time",
-                        "domain",
-                        "tissue",
-                        "cell",
-                        "cells",
-                        "kinetic",
-                        "species",
-                        "rules",
-                        "contact",
-                        "mechanics",
-                        "numerics",
-                        "event",
-                        "output",
-                    ];
                     let d = err("pm::unknown-block", format!("unknown block `{}`", id.name))
                         .at(id.span, "not a block of the language")
-                        .help_opt(suggest(&id.name, &known, "the blocks are"));
+                        .help_opt(suggest(&id.name, parse::BLOCK_KEYWORDS, "the blocks are"));
                     self.report(d);
                     // `specie c1 { ... }`: `c1` is meant to be declared; do not report each
                     // of its uses too.

@@ -26,8 +26,8 @@ thread_local! {
 /// Bound on the parser's work, so that no input can make it run for long.
 const CALL_LIMIT: usize = 20_000_000;
 
-/// The words that open a top-level item.
-const BLOCK_KEYWORDS: &[&str] = &[
+/// The words that open a top-level item (`cell` for `cell types`).
+pub const BLOCK_KEYWORDS: &[&str] = &[
     "model",
     "param",
     "time",
