@@ -172,11 +172,12 @@ impl Tissue {
         t
     }
 
-    /// The bounding box `[x0, x1, y0, y1]` of [`Tissue::hexagonal`]'s vertices: x +- ((cols
-    /// + 1/2) sqrt(3) size / 2 - gap / 2) with two rows or more, x +- (cols sqrt(3) size / 2 -
-    /// gap / 2) with one (no shifted row), and y +- ((rows - 1) 3 size / 4 + size - gap /
-    /// sqrt(3)). With `gap` = 0 this is the outline of the sheet of touching hexagons, which
-    /// the checker holds against the domain: it contains the sheet for any gap >= 0.
+    /// The bounding box `[x0, x1, y0, y1]` of [`Tissue::hexagonal`]'s vertices: in x,
+    /// `x +- ((cols + 1/2) sqrt(3) size / 2 - gap / 2)` with two rows or more and
+    /// `x +- (cols sqrt(3) size / 2 - gap / 2)` with one (no shifted row); in y,
+    /// `y +- ((rows - 1) 3 size / 4 + size - gap / sqrt(3))`. With `gap` = 0 this is the
+    /// outline of the sheet of touching hexagons, which the checker holds against the
+    /// domain: it contains the sheet for any gap >= 0.
     pub fn hexagonal_extent(
         rows: usize,
         cols: usize,
