@@ -387,42 +387,39 @@ fn a_mechanical_blow_up_stops_with_exit_3_instead_of_remeshing_without_end() {
     );
 }
 
-#[test]
-fn a_boundary_value_that_is_not_a_number_at_t_0_is_named_as_the_boundary() {
-    let d = scratch("nan-boundary");
+/// Runs `file` (a model that is not a number at t = 0) into a fresh folder: it must stop with
+/// exit 3 before writing any frame. Returns the folder and the error output.
+fn stopped_at_t_0(file: &str, name: &str) -> (PathBuf, String) {
+    let d = scratch(name);
     let o = run(&[
-        model("nan_boundary.pm").to_str().unwrap(),
+        model(file).to_str().unwrap(),
         "-o",
         d.to_str().unwrap(),
         "--quiet",
     ]);
-    assert_eq!(o.status.code(), Some(3));
-    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(!d.join("grid_000000.vts").exists(), "a frame was written");
+    (d, stderr(&o))
+}
+
+#[test]
+fn a_boundary_value_that_is_not_a_number_at_t_0_is_named_as_the_boundary() {
+    let (_, e) = stopped_at_t_0("nan_boundary.pm", "nan-boundary");
     assert!(
         e.contains("the boundary value of species `b` on its west side (`boundary west = dirichlet(...)`) is -inf at step 0 (t = 0)"),
         "{e}"
     );
-    assert!(!d.join("grid_000000.vts").exists(), "no frame of -inf");
 }
 
 #[test]
 fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
-    let d = scratch("nan-initial");
-    let o = run(&[
-        model("nan_initial.pm").to_str().unwrap(),
-        "-o",
-        d.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert_eq!(o.status.code(), Some(3));
-    let e = stderr(&o);
+    let (d, e) = stopped_at_t_0("nan_initial.pm", "nan-initial");
     assert!(
         e.contains(
             "the initial value of species `c1` is NaN at step 0 (t = 0) at grid node (0, 0)"
         ) && e.contains("check that value's expression"),
         "{e}"
     );
-    assert!(!d.join("grid_000000.vts").exists(), "no frame of NaN");
     let json: serde_json::Value = serde_json::from_slice(&read(&d, "run.json")).unwrap();
     assert!(json["status"].as_str().unwrap().starts_with("failed:"));
 }
