@@ -1,5 +1,6 @@
 // The seed program's default scene (PolyMorph, Mueller & Vetter 2025): one cell grows into a
-// tissue of about 60 cells while two morphogens diffuse, decay, and steer it.
+// tissue (29 cells at t = 10 with the default seed, 29 to 49 over seeds 1 to 6: docs/models.md)
+// while two morphogens diffuse, decay, and steer it.
 model morphogen_growth
 
 param T = 10                          // end time; polymorph run ... --set T=20

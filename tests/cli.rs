@@ -92,7 +92,7 @@ fn a_code_generator_bug_is_an_internal_compiler_error_not_a_panic() {
         "{err}"
     );
     assert!(
-        err.contains("models/morphogen_growth.pm:36:18"),
+        err.contains("models/morphogen_growth.pm:37:18"),
         "points at the model text: {err}"
     );
     assert!(!err.contains("panicked"), "{err}");

@@ -9,7 +9,9 @@ use std::path::Path;
 
 /// The saved state: `polymorph run models/morphogen_growth.pm --end 10.6` wrote it as the run
 /// folder's checkpoint.bin (60 cells, 2,679 vertices); converted to checkpoint format 2 (the
-/// model's hash and a checksum added, the same state bit for bit).
+/// model's hash and a checksum added, the same state bit for bit). The model's header comment
+/// has changed since: the file carries the hash of today's text (the state's bytes as saved),
+/// since a comment changes the hash but not the run.
 pub const STATE: &str = "models/morphogen_growth_60_cells.ckpt";
 
 /// models/morphogen_growth.pm (seed 1, JIT kernels, `--end 10.6`) restored to [`STATE`].
