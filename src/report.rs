@@ -425,6 +425,37 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
             DiffusionScheme::Lod => "LOD (implicit, stable for any dt)",
             DiffusionScheme::Adi => "ADI (implicit, stable for any dt)",
         };
+        // The numerics in the model's own words, so a `numerics` block's effect is visible.
+        let mut words = format!(
+            "numerics   diffusion = {}, diffusion_form = {}, reaction = {}, chemistry_dt = {}, substep = {}",
+            n.diffusion.word(),
+            n.diffusion_form.word(),
+            n.reaction.word(),
+            n.chemistry_dt,
+            if n.substep { "on" } else { "off" }
+        );
+        if ir.species.iter().any(|s| s.advection) {
+            let _ = write!(
+                words,
+                ", advection = {}, velocity_outside = {}",
+                n.advection.word(),
+                n.velocity_outside.word()
+            );
+            match (n.velocity_outside, n.idw_radius) {
+                (VelocityOutside::Idw, Some(r)) => {
+                    let _ = write!(words, ", idw_radius = {r}");
+                }
+                (VelocityOutside::Idw, None) => {
+                    let _ = write!(
+                        words,
+                        ", idw_radius = {} (default: 4 sqrt(mean max_area))",
+                        sig3(ir.idw_radius())
+                    );
+                }
+                _ => {}
+            }
+        }
+        let _ = writeln!(o, "{words}");
         let _ = writeln!(o, "stability  {scheme}, chemistry dt = {}", n.chemistry_dt);
         for s in &stab {
             let cap = if s.d_max_bounded {

@@ -148,3 +148,57 @@ fn tempdir() -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// `polymorph check` prints the numerics as `numerics { ... }` settings: every setting given
+/// shows, and the line pasted back into a `numerics` block checks to the same settings (a
+/// default shown by its value, the IDW radius's, left out).
+#[test]
+fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
+    let dir = tempdir();
+    let model = |numerics: &str| {
+        format!(
+            "model numerics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
+             domain {{ x = -3 .. 3; y = -3 .. 3; dx = 0.1 }}\n\
+             tissue {{ hexagonal(rows: 2, cols: 2, size: 1) }}\n\
+             species c {{ diffusivity = 1; advection = on }}\nnumerics {{ {numerics} }}\n"
+        )
+    };
+    let numerics_line = |text: &str, name: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+            .arg("check")
+            .arg(&path)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{text}\n{stdout}{stderr}");
+        let line = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("numerics   "))
+            .unwrap_or_else(|| panic!("no numerics line:\n{stdout}"))
+            .to_string();
+        let (_, checked) = check_file(&path, &Options::default()).unwrap();
+        (line, checked.ir.unwrap().numerics)
+    };
+    for given in [
+        "diffusion = lod; diffusion_form = pointwise; reaction = exponential; advection = minmod; idw_radius = 2.5",
+        "diffusion = adi; advection = upwind; velocity_outside = bilinear; chemistry_dt = 1e-3",
+        "advection = central; velocity_outside = zero; substep = on; chemistry_dt = 5e-5",
+        "diffusion = explicit",
+    ] {
+        let (line, numerics) = numerics_line(&model(given), "given.pm");
+        for setting in given.split("; ").filter(|s| !s.starts_with("chemistry_dt")) {
+            assert!(line.contains(setting), "`{setting}` missing from: {line}");
+        }
+        // A default printed with its value, not the model's words, is left to default again.
+        let pasted: Vec<&str> = line
+            .split(", ")
+            .filter(|s| !s.contains("(default:"))
+            .collect();
+        let (again, numerics_again) = numerics_line(&model(&pasted.join("; ")), "printed.pm");
+        assert_eq!(again, line);
+        assert_eq!(numerics_again, numerics, "{given}");
+    }
+}

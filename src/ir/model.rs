@@ -373,6 +373,20 @@ impl Mechanics {
     }
 }
 
+/// A setting the language gives as a bare word: the words, as a model spells them, shared by
+/// the checker (which reads them) and `polymorph check` (which prints them back).
+pub trait Choice: Copy + PartialEq + 'static {
+    const CHOICES: &'static [(&'static str, Self)];
+
+    fn word(self) -> &'static str {
+        Self::CHOICES
+            .iter()
+            .find(|(_, v)| *v == self)
+            .map(|&(w, _)| w)
+            .expect("every choice has a word")
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DiffusionScheme {
     /// Forward Euler, as the seed's program.
@@ -428,6 +442,45 @@ pub struct Numerics {
     pub idw_radius: Option<f64>,
 }
 
+impl Choice for DiffusionScheme {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("explicit", Self::Explicit),
+        ("lod", Self::Lod),
+        ("adi", Self::Adi),
+    ];
+}
+
+impl Choice for DiffusionForm {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("conservative", Self::Conservative),
+        ("pointwise", Self::Pointwise),
+    ];
+}
+
+impl Choice for AdvectionScheme {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("upwind", Self::Upwind),
+        ("van_leer", Self::VanLeer),
+        ("minmod", Self::Minmod),
+        ("central", Self::Central),
+    ];
+}
+
+impl Choice for ReactionScheme {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("explicit", Self::Explicit),
+        ("exponential", Self::Exponential),
+    ];
+}
+
+impl Choice for VelocityOutside {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("idw", Self::Idw),
+        ("bilinear", Self::Bilinear),
+        ("zero", Self::Zero),
+    ];
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Trigger {
     At(f64),
@@ -481,6 +534,18 @@ pub struct ModelIr {
 }
 
 impl ModelIr {
+    /// Cutoff radius of the exterior IDW velocity interpolation: the model's, or 4 sqrt(mean
+    /// Amax) (physics.md §5), with Amax = pi when the division area is not drawn.
+    pub fn idw_radius(&self) -> f64 {
+        self.numerics.idw_radius.unwrap_or_else(|| {
+            let mean_max_area = match &self.cell_attrs[1].init {
+                CellValue::Sampled(d) => d.mean(),
+                CellValue::Expr(_) => std::f64::consts::PI,
+            };
+            4.0 * mean_max_area.sqrt()
+        })
+    }
+
     pub fn cell_rule(&self, kind: CellRuleKind) -> Option<&Rule> {
         self.cell_rules
             .iter()

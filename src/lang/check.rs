@@ -1882,37 +1882,22 @@ impl<'a> Checker<'a> {
         );
         let diffusion = self.enum_setting(
             s.get("diffusion"),
-            &[
-                ("explicit", DiffusionScheme::Explicit),
-                ("lod", DiffusionScheme::Lod),
-                ("adi", DiffusionScheme::Adi),
-            ],
+            DiffusionScheme::CHOICES,
             DiffusionScheme::Explicit,
         );
         let diffusion_form = self.enum_setting(
             s.get("diffusion_form"),
-            &[
-                ("conservative", DiffusionForm::Conservative),
-                ("pointwise", DiffusionForm::Pointwise),
-            ],
+            DiffusionForm::CHOICES,
             DiffusionForm::Conservative,
         );
         let advection = self.enum_setting(
             s.get("advection"),
-            &[
-                ("upwind", AdvectionScheme::Upwind),
-                ("van_leer", AdvectionScheme::VanLeer),
-                ("minmod", AdvectionScheme::Minmod),
-                ("central", AdvectionScheme::Central),
-            ],
+            AdvectionScheme::CHOICES,
             AdvectionScheme::VanLeer,
         );
         let reaction = self.enum_setting(
             s.get("reaction"),
-            &[
-                ("explicit", ReactionScheme::Explicit),
-                ("exponential", ReactionScheme::Exponential),
-            ],
+            ReactionScheme::CHOICES,
             ReactionScheme::Explicit,
         );
         let substep = self.enum_setting(
@@ -1927,11 +1912,7 @@ impl<'a> Checker<'a> {
         );
         let velocity_outside = self.enum_setting(
             s.get("velocity_outside"),
-            &[
-                ("idw", VelocityOutside::Idw),
-                ("bilinear", VelocityOutside::Bilinear),
-                ("zero", VelocityOutside::Zero),
-            ],
+            VelocityOutside::CHOICES,
             VelocityOutside::Idw,
         );
         let idw_radius = match s.get("idw_radius") {

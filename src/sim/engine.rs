@@ -229,8 +229,8 @@ impl Engine {
             e.cell_rules(true);
         }
         if e.plan.grid {
-            let mut g = GridState::new(&e.ir, &e.plan, &e.kernels, &e.tissue)
-                .map_err(SetupError::Unsupported)?;
+            let mut g =
+                GridState::new(&e.ir, &e.plan, &e.kernels).map_err(SetupError::Unsupported)?;
             e.scatter_into(&mut g).map_err(SetupError::Numerical)?;
             g.initial(&e.kernels, &e.params);
             g.boundaries(&e.ir, &e.kernels, &e.params, 0.0, true);

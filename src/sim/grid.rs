@@ -146,12 +146,7 @@ fn reads(kernels: &Kernels, input: Input) -> bool {
 }
 
 impl GridState {
-    pub fn new(
-        ir: &ModelIr,
-        plan: &Plan,
-        kernels: &Kernels,
-        tissue: &Tissue,
-    ) -> Result<GridState, String> {
+    pub fn new(ir: &ModelIr, plan: &Plan, kernels: &Kernels) -> Result<GridState, String> {
         let (grid, geom) = geometry(ir);
         let n = grid.nodes();
         let chem = Chemistry::new(grid, Schemes::from_numerics(&ir.numerics), ir.species.len());
@@ -210,17 +205,9 @@ impl GridState {
                 .iter()
                 .any(|i| matches!(i, Input::Time | Input::Param(_)))
         });
-        let mean_max_area = if tissue.cell_count() > 0 {
-            match &ir.cell_attrs[1].init {
-                CellValue::Sampled(d) => d.mean(),
-                CellValue::Expr(_) => std::f64::consts::PI,
-            }
-        } else {
-            std::f64::consts::PI
-        };
         let exterior = match ir.numerics.velocity_outside {
             VelocityOutside::Idw => Exterior::Idw {
-                cutoff: ir.numerics.idw_radius.unwrap_or(4.0 * mean_max_area.sqrt()),
+                cutoff: ir.idw_radius(),
             },
             VelocityOutside::Bilinear => Exterior::Bilinear,
             VelocityOutside::Zero => Exterior::Zero,
