@@ -540,6 +540,32 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
         let _ = writeln!(o, "  verdict    {verdict}");
     }
     if !matches!(ir.tissue, Tissue::None) {
+        // The constants the model changes; wall_stiffness defaults to repulsion_stiffness.
+        let kr = ir.mechanics.get("repulsion_stiffness");
+        let changed: Vec<String> = MECHANICS
+            .iter()
+            .filter_map(|&(name, default, _, _)| {
+                let v = ir.mechanics.get(name);
+                let default = if name == "wall_stiffness" {
+                    kr
+                } else {
+                    default
+                };
+                (v != default).then(|| format!("{name} = {v}"))
+            })
+            .collect();
+        let _ = writeln!(
+            o,
+            "mechanics  {}",
+            if changed.is_empty() {
+                "every constant at its default (language.md §3.12)".to_string()
+            } else {
+                format!(
+                    "{}; every other constant at its default",
+                    changed.join(", ")
+                )
+            }
+        );
         let mp = crate::mechanics::MechParams::from_model(&ir.mechanics);
         let (number, ok) = mp.stability_number(ir.time.dt);
         let _ = writeln!(

@@ -202,3 +202,57 @@ fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
         assert_eq!(numerics_again, numerics, "{given}");
     }
 }
+
+/// The mechanics line names exactly the constants a model changes, and pasted back into a
+/// `mechanics` block gives the same constants.
+#[test]
+fn check_names_the_mechanics_constants_the_model_changes() {
+    let dir = tempdir();
+    let check = |mechanics: &str, name: &str| {
+        let path = dir.join(name);
+        std::fs::write(
+            &path,
+            format!(
+                "model mechanics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
+                 domain {{ x = -3 .. 3; y = -3 .. 3; dx = 0.1 }}\n\
+                 tissue {{ hexagonal(rows: 2, cols: 2, size: 1) }}\n{mechanics}\n"
+            ),
+        )
+        .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+            .arg("check")
+            .arg(&path)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert_eq!(out.status.code(), Some(0), "{mechanics}\n{stdout}");
+        let line = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("mechanics  "))
+            .unwrap_or_else(|| panic!("no mechanics line:\n{stdout}"))
+            .to_string();
+        let (_, checked) = check_file(&path, &Options::default()).unwrap();
+        (line, checked.ir.unwrap().mechanics)
+    };
+    let (line, _) = check("", "none.pm");
+    assert_eq!(line, "every constant at its default (language.md §3.12)");
+    // wall_stiffness follows repulsion_stiffness unless it is given.
+    let (line, _) = check("mechanics { repulsion_stiffness = 2e6 }", "kr.pm");
+    assert_eq!(
+        line,
+        "repulsion_stiffness = 2000000; every other constant at its default"
+    );
+    let given = "line_tension = 2000; damping = 5.5; wall_stiffness = 1e7; growth_threshold = 0.9";
+    let (line, mechanics) = check(&format!("mechanics {{ {given} }}"), "given.pm");
+    assert_eq!(
+        line,
+        "line_tension = 2000, damping = 5.5, growth_threshold = 0.9; every other constant at its default"
+    );
+    let pasted = line
+        .split("; every other")
+        .next()
+        .unwrap()
+        .replace(", ", "; ");
+    let (again, mechanics_again) = check(&format!("mechanics {{ {pasted} }}"), "printed.pm");
+    assert_eq!((again, mechanics_again), (line, mechanics));
+}
