@@ -256,3 +256,105 @@ fn check_names_the_mechanics_constants_the_model_changes() {
     let (again, mechanics_again) = check(&format!("mechanics {{ {pasted} }}"), "printed.pm");
     assert_eq!((again, mechanics_again), (line, mechanics));
 }
+
+/// models/seed_comparison/ (docs/accuracy.md) holds the default scene with one change each;
+/// the language has no import, so each is a copy, and this keeps the copies the default
+/// scene: each file is models/morphogen_growth.pm with exactly its documented edits.
+#[test]
+fn the_seed_comparison_models_are_the_default_scene_with_one_change_each() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let default = std::fs::read_to_string(root.join("models/morphogen_growth.pm")).unwrap();
+    let body = &default[default.find("model morphogen_growth").unwrap()..];
+    let edit = |text: &str, old: &str, new: &str| {
+        assert_eq!(
+            text.matches(old).count(),
+            1,
+            "`{old}` once in the default scene"
+        );
+        text.replacen(old, new, 1)
+    };
+    let named = |name: &str| {
+        let t = edit(body, "model morphogen_growth", &format!("model {name}"));
+        edit(
+            &t,
+            "tissue { load \"single_cell.off\" }",
+            "tissue { load \"../single_cell.off\" }",
+        )
+    };
+    let domain = "domain { x = -15 .. 15; y = -15 .. 15; dx = 0.3 }\n";
+    let pointwise = |t: &str| {
+        edit(
+            t,
+            domain,
+            &format!(
+                "{domain}numerics {{ diffusion_form = pointwise }}   // D(node) times the 5-point Laplacian\n"
+            ),
+        )
+    };
+    let founder_d20 = |t: &str| {
+        let draw = "  max_area    ~ lognormal(mean: pi, cv: 0.1)\n";
+        let t = edit(
+            t,
+            draw,
+            &format!(
+                "{draw}  c1_diffusivity ~ lognormal(mean: 32, cv: 0.3, max: 64)   // every other cell's draw\n"
+            ),
+        );
+        edit(
+            &t,
+            "species c1 {\n  diffusivity { inside ~ lognormal(mean: 32, cv: 0.3, max: 64); outside = 32 }",
+            "species c1 {\n  // the founder's D as the seed's program draws it at its fixed random seed 0\n  \
+             diffusivity { inside = if cell.index == 0 { 20.19 } else { cell.c1_diffusivity }; outside = 32 }",
+        )
+    };
+    let seed_like = |t: &str| {
+        let t = edit(
+            &pointwise(t),
+            "numerics { diffusion_form = pointwise }   // D(node) times the 5-point Laplacian\n",
+            "numerics { diffusion_form = pointwise; advection = central; velocity_outside = zero }   // as the seed's scene\n",
+        );
+        let r1 = "  reaction = -k1 * c1 + (cell.type == founder) * k3\n";
+        let r2 = "  boundary west = dirichlet(1)\n";
+        let t = edit(&t, r1, &format!("  advection = on\n{r1}"));
+        edit(&t, r2, &format!("{r2}  advection = on\n"))
+    };
+    let expected = [
+        ("pointwise", pointwise(&named("pointwise"))),
+        ("founder_d20", founder_d20(&named("founder_d20"))),
+        (
+            "pointwise_founder_d20",
+            founder_d20(&pointwise(&named("pointwise_founder_d20"))),
+        ),
+        ("seed_like", seed_like(&named("seed_like"))),
+    ];
+    let dir = root.join("models/seed_comparison");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let mut names: Vec<String> = expected.iter().map(|(n, _)| format!("{n}.pm")).collect();
+    names.sort();
+    assert_eq!(
+        files,
+        names,
+        "every file in {} is described here",
+        dir.display()
+    );
+    for (name, want) in expected {
+        let path = dir.join(format!("{name}.pm"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let from_model = &text[text.find("model ").unwrap()..];
+        assert_eq!(
+            from_model, want,
+            "{name}.pm is the default scene with its edits"
+        );
+        assert!(
+            text[..text.find("model ").unwrap()]
+                .lines()
+                .all(|l| l.starts_with("//")),
+            "{name}.pm: only comments above `model`"
+        );
+        check(&path);
+    }
+}
