@@ -416,6 +416,24 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
         );
     }
 
+    let fields = |list: &[String]| {
+        if list.is_empty() {
+            "none".to_string()
+        } else {
+            list.join(", ")
+        }
+    };
+    let grid_fields = format!("grid: {}", fields(&ir.output.grid));
+    let _ = if matches!(ir.tissue, Tissue::None) {
+        writeln!(o, "output     {grid_fields}")
+    } else {
+        writeln!(
+            o,
+            "output     cells: {}; {grid_fields}",
+            fields(&ir.output.cells)
+        )
+    };
+
     let n = &ir.numerics;
     let stab = stability(ir);
     let mut stable = true;

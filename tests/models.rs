@@ -358,3 +358,30 @@ fn the_seed_comparison_models_are_the_default_scene_with_one_change_each() {
         check(&path);
     }
 }
+
+/// The output line gives the fields a run writes per cell and per grid node.
+#[test]
+fn check_lists_the_output_fields() {
+    let dir = tempdir();
+    let path = dir.join("output_fields.pm");
+    std::fs::write(
+        &path,
+        "model output_fields\ntime { dt = 1e-4; end = 0.01; frames = 10 }\n\
+         domain { x = -3 .. 3; y = -3 .. 3; dx = 0.1 }\n\
+         tissue { hexagonal(rows: 2, cols: 2, size: 1) }\nspecies c { diffusivity = 1 }\n\
+         output { cells = [neighbours, area, c]; grid = [] }\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l == "output     cells: neighbours, area, c; grid: none"),
+        "{stdout}"
+    );
+}
