@@ -449,3 +449,133 @@ event z at 2 { set Q = 100 }
     assert_eq!(json["params_now"]["Q"], 100.0, "{}", json["params_now"]);
     assert_eq!(json["params_now"]["R"], 3.0);
 }
+
+// ---------------------------------------------------------------------------------------
+// A species carried by the tissue (`advection = on`)
+
+/// The amount of species 0 and its centre of mass (x, y).
+fn amount_and_centre(e: &Engine) -> (f64, f64, f64) {
+    let chem = &e.grid.as_ref().unwrap().chem;
+    let g = chem.grid();
+    let c = chem.concentration(0);
+    let (mut m, mut mx, mut my) = (0.0, 0.0, 0.0);
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let w = c[g.index(i, j)] * g.node_area(i, j);
+            m += w;
+            mx += w * g.x(i);
+            my += w * g.y(j);
+        }
+    }
+    (chem.mass(0), mx / m, my / m)
+}
+
+fn tissue_centre(e: &Engine) -> (f64, f64) {
+    let t = &e.tissue;
+    let (mut a, mut ax, mut ay) = (0.0, 0.0, 0.0);
+    for p in 0..t.cell_count() {
+        let (cx, cy) = t.centroid(p);
+        let ap = t.area(p);
+        a += ap;
+        ax += ap * cx;
+        ay += ap * cy;
+    }
+    (ax / a, ay / a)
+}
+
+#[test]
+fn a_species_carried_by_a_growing_moving_tissue_keeps_its_amount_in_a_closed_box() {
+    // Zero-flux sides, no reaction, no diffusion: advection by the tissue's velocity only
+    // moves material, with every scheme and every exterior velocity, while the cells push
+    // east, grow and divide. The tissue stays clear of the walls (a cell at a wall carries
+    // its material out through it: docs/chemistry.md).
+    for (advection, outside) in [
+        ("upwind", "zero"),
+        ("van_leer", "idw"),
+        ("minmod", "bilinear"),
+        ("central", "idw"),
+    ] {
+        let mut e = engine(&format!(
+            "model carried
+time {{ dt = 1e-4; steps = 3000; frames = 1 }}
+domain {{ x = -4 .. 4; y = -3 .. 3; dx = 0.1 }}
+tissue {{ hexagonal(rows: 2, cols: 2, size: 0.8) }}
+cells {{ growth_rate = 3; max_area = 1.6 }}
+species s {{ diffusivity = 0; advection = on; initial = if inside {{ 1 + x }} else {{ 0 }} }}
+rules {{ acceleration = vec(30, 5) }}
+numerics {{ advection = {advection}; velocity_outside = {outside} }}
+"
+        ));
+        let (m0, x0, _) = amount_and_centre(&e);
+        let cells0 = e.tissue.cell_count();
+        advance(&mut e, 3000);
+        let (m, x, _) = amount_and_centre(&e);
+        assert!(e.tissue.cell_count() > cells0, "{advection}: no division");
+        assert!(
+            x > x0 + 0.1,
+            "{advection}/{outside}: not carried east: {x0} -> {x}"
+        );
+        assert!(
+            (m - m0).abs() < 1e-12 * m0,
+            "{advection}/{outside}: amount {m0} -> {m} ({:e} relative)",
+            (m - m0) / m0
+        );
+    }
+}
+
+/// One cell slides east at a constant push without growing; returns how far the centre of
+/// mass of the species inside it moved, how far the cell moved, and the relative change of
+/// the species' amount.
+fn sliding(dx: f64, outside: &str, steps: usize) -> (f64, f64, f64) {
+    let mut e = engine(&format!(
+        "model sliding
+time {{ dt = 1e-4; steps = {steps}; frames = 1 }}
+domain {{ x = -4 .. 4; y = -2 .. 2; dx = {dx} }}
+tissue {{ circle(radius: 1, vertices: 40) }}
+cells {{ growth_rate = 0 }}
+species s {{ diffusivity = 0; advection = on; initial = if inside {{ 1 }} else {{ 0 }} }}
+rules {{ acceleration = vec(40, 0) }}
+numerics {{ advection = van_leer; velocity_outside = {outside} }}
+"
+    ));
+    let (m0, x0, y0) = amount_and_centre(&e);
+    let (cx0, _) = tissue_centre(&e);
+    advance(&mut e, steps);
+    let (m, x, y) = amount_and_centre(&e);
+    let (cx, _) = tissue_centre(&e);
+    assert!(
+        (y - y0).abs() < 1e-9,
+        "{outside}: sideways drift {}",
+        y - y0
+    );
+    (x - x0, cx - cx0, (m - m0) / m0)
+}
+
+#[test]
+fn a_species_in_a_sliding_cell_moves_with_the_cell() {
+    // The species' centre of mass follows the cell's; what lags is the material that the
+    // limited upwind flux smears past the cell's edge, a first-order error in dx. Measured
+    // (1.9 length units of travel): bilinear exterior velocity 1.8 % behind at dx = 0.1 and
+    // 0.8 % at 0.05; IDW 0.3 % at 0.1; zero outside 10.5 % and 7.3 % (what leaves the cell
+    // stops there).
+    let lag = |dx: f64| {
+        let (carried, moved, amount) = sliding(dx, "bilinear", 10_000);
+        assert!(moved > 1.5, "the cell moved {moved}");
+        assert!(amount.abs() < 1e-12, "amount changed by {amount:e}");
+        (moved - carried) / moved
+    };
+    let (coarse, fine) = (lag(0.1), lag(0.05));
+    assert!(
+        coarse > 0.0 && coarse < 0.03,
+        "bilinear, dx = 0.1: {coarse}"
+    );
+    assert!(
+        fine > 0.0 && fine < 0.6 * coarse,
+        "halving dx: lag {coarse} -> {fine}, not first order"
+    );
+    let (carried, moved, _) = sliding(0.1, "idw", 5_000);
+    assert!(
+        (moved - carried).abs() < 0.01 * moved,
+        "idw: species moved {carried}, the cell {moved}"
+    );
+}
