@@ -149,6 +149,32 @@ fn tempdir() -> PathBuf {
     d
 }
 
+/// Writes `text` as `dir/name`, checks it with the binary (it must pass), and returns the
+/// listing line that starts with `label` (without it) and the checked IR.
+fn listing_line(
+    dir: &Path,
+    name: &str,
+    text: &str,
+    label: &str,
+) -> (String, polymorph::ir::ModelIr) {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{text}\n{stdout}{stderr}");
+    let line = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix(label))
+        .unwrap_or_else(|| panic!("no `{label}` line:\n{stdout}"))
+        .to_string();
+    (line, check(&path))
+}
+
 /// `polymorph check` prints the numerics as `numerics { ... }` settings: every setting given
 /// shows, and the line pasted back into a `numerics` block checks to the same settings (a
 /// default shown by its value, the IDW radius's, left out).
@@ -164,23 +190,8 @@ fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
         )
     };
     let numerics_line = |text: &str, name: &str| {
-        let path = dir.join(name);
-        std::fs::write(&path, text).unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-            .arg("check")
-            .arg(&path)
-            .output()
-            .unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{text}\n{stdout}{stderr}");
-        let line = stdout
-            .lines()
-            .find_map(|l| l.strip_prefix("numerics   "))
-            .unwrap_or_else(|| panic!("no numerics line:\n{stdout}"))
-            .to_string();
-        let (_, checked) = check_file(&path, &Options::default()).unwrap();
-        (line, checked.ir.unwrap().numerics)
+        let (line, ir) = listing_line(&dir, name, text, "numerics   ");
+        (line, ir.numerics)
     };
     for given in [
         "diffusion = lod; diffusion_form = pointwise; reaction = exponential; advection = minmod; idw_radius = 2.5",
@@ -209,30 +220,13 @@ fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
 fn check_names_the_mechanics_constants_the_model_changes() {
     let dir = tempdir();
     let check = |mechanics: &str, name: &str| {
-        let path = dir.join(name);
-        std::fs::write(
-            &path,
-            format!(
-                "model mechanics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
-                 domain {{ x = -3 .. 3; y = -3 .. 3; dx = 0.1 }}\n\
-                 tissue {{ hexagonal(rows: 2, cols: 2, size: 1) }}\n{mechanics}\n"
-            ),
-        )
-        .unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-            .arg("check")
-            .arg(&path)
-            .output()
-            .unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-        assert_eq!(out.status.code(), Some(0), "{mechanics}\n{stdout}");
-        let line = stdout
-            .lines()
-            .find_map(|l| l.strip_prefix("mechanics  "))
-            .unwrap_or_else(|| panic!("no mechanics line:\n{stdout}"))
-            .to_string();
-        let (_, checked) = check_file(&path, &Options::default()).unwrap();
-        (line, checked.ir.unwrap().mechanics)
+        let text = format!(
+            "model mechanics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
+             domain {{ x = -3 .. 3; y = -3 .. 3; dx = 0.1 }}\n\
+             tissue {{ hexagonal(rows: 2, cols: 2, size: 1) }}\n{mechanics}\n"
+        );
+        let (line, ir) = listing_line(&dir, name, &text, "mechanics  ");
+        (line, ir.mechanics)
     };
     let (line, _) = check("", "none.pm");
     assert_eq!(line, "every constant at its default (language.md §3.12)");
@@ -362,26 +356,14 @@ fn the_seed_comparison_models_are_the_default_scene_with_one_change_each() {
 /// The output line gives the fields a run writes per cell and per grid node.
 #[test]
 fn check_lists_the_output_fields() {
-    let dir = tempdir();
-    let path = dir.join("output_fields.pm");
-    std::fs::write(
-        &path,
+    let (line, _) = listing_line(
+        &tempdir(),
+        "output_fields.pm",
         "model output_fields\ntime { dt = 1e-4; end = 0.01; frames = 10 }\n\
          domain { x = -3 .. 3; y = -3 .. 3; dx = 0.1 }\n\
          tissue { hexagonal(rows: 2, cols: 2, size: 1) }\nspecies c { diffusivity = 1 }\n\
          output { cells = [neighbours, area, c]; grid = [] }\n",
-    )
-    .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .arg("check")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout
-            .lines()
-            .any(|l| l == "output     cells: neighbours, area, c; grid: none"),
-        "{stdout}"
+        "output     ",
     );
+    assert_eq!(line, "cells: neighbours, area, c; grid: none");
 }
