@@ -244,14 +244,14 @@ pub fn dump(ir: &ModelIr) -> String {
     let n = &ir.numerics;
     let _ = writeln!(
         o,
-        "numerics diffusion={:?} form={:?} advection={:?} reaction={:?} chemistry_dt={:?} substep={} velocity_outside={:?} idw_radius={}",
-        n.diffusion,
-        n.diffusion_form,
-        n.advection,
-        n.reaction,
+        "numerics diffusion={} diffusion_form={} advection={} reaction={} chemistry_dt={:?} substep={} velocity_outside={} idw_radius={}",
+        n.diffusion.word(),
+        n.diffusion_form.word(),
+        n.advection.word(),
+        n.reaction.word(),
         n.chemistry_dt,
-        n.substep,
-        n.velocity_outside,
+        if n.substep { "on" } else { "off" },
+        n.velocity_outside.word(),
         n.idw_radius
             .map_or_else(|| "default".to_string(), |r| format!("{r:?}"))
     );
