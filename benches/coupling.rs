@@ -12,11 +12,16 @@
 //! - `scatter_hex_10000`: a 100 x 100 hexagonal sheet on a 1024 x 1024 grid covering it;
 //! - `gather_hex_10000`: the same, gathering one field with its gradient.
 //!
+//! Group `velocity`, the advection velocity on the default scene's grid around the 60-cell
+//! patch, vertices moving radially outward (throughput = every grid node):
+//! - `zero`, `bilinear`, `idw_default`: one call with each exterior rule; `idw_default` has
+//!   the default cutoff, 4 sqrt(mean target area).
+//!
 //! Each scatter clears the nodes the last one marked and rasterises every cell again, as a
 //! simulation step does (the tissue moves every step).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use polymorph::coupling::{Coupling, GridGeometry};
+use polymorph::coupling::{Coupling, Exterior, GridGeometry};
 use polymorph::mechanics::Tissue;
 use std::hint::black_box;
 
@@ -95,10 +100,38 @@ fn gather_hex_10000(c: &mut Criterion) {
     group.finish();
 }
 
+fn velocity_default(c: &mut Criterion) {
+    let (g, mut t) = default_scene();
+    for k in 0..t.vertex_count() {
+        t.vx[k] = 0.1 * (t.x[k] - 15.0);
+        t.vy[k] = 0.1 * (t.y[k] - 15.0);
+    }
+    let mut cp = Coupling::new(g).unwrap();
+    cp.scatter(&t).unwrap();
+    let (mut vx, mut vy) = (vec![0.0; g.len()], vec![0.0; g.len()]);
+    let mut group = c.benchmark_group("velocity");
+    group.throughput(Throughput::Elements(g.len() as u64));
+    for (name, exterior) in [
+        ("zero", Exterior::Zero),
+        ("bilinear", Exterior::Bilinear),
+        ("idw_default", Exterior::idw_default(&t).unwrap()),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                cp.velocity(&t, black_box(exterior), &mut vx, &mut vy)
+                    .unwrap();
+                black_box(vx[g.len() / 2])
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     scatter_default,
     scatter_hex_10000,
-    gather_hex_10000
+    gather_hex_10000,
+    velocity_default
 );
 criterion_main!(benches);

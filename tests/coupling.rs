@@ -475,9 +475,15 @@ fn is_source(g: &GridGeometry, parent: &[u32], i: usize, j: usize) -> bool {
 
 /// A cell moving right in the middle of a grid, and its velocities with the inside rule.
 fn moving_cell_scene() -> (GridGeometry, Tissue, Coupling, Vec<f64>, Vec<f64>) {
+    two_cell_scene(10.5)
+}
+
+/// [`moving_cell_scene`] with the second cell centred at x = `second_x` (14.6 puts it across
+/// the east wall).
+fn two_cell_scene(second_x: f64) -> (GridGeometry, Tissue, Coupling, Vec<f64>, Vec<f64>) {
     let g = GridGeometry::new(61, 41, 0.0, 0.0, 0.25, 0.25).unwrap();
     let mut t = Tissue::circle(1.0, 30, 6.0, 5.0);
-    let c2 = Tissue::circle(0.8, 24, 10.5, 4.6);
+    let c2 = Tissue::circle(0.8, 24, second_x, 4.6);
     t.push_cell(&c2.x, &c2.y, 0, 0.0);
     for k in 0..t.vertex_count() {
         t.vx[k] = if k < 30 { 1.0 } else { -0.5 };
@@ -492,13 +498,48 @@ fn moving_cell_scene() -> (GridGeometry, Tissue, Coupling, Vec<f64>, Vec<f64>) {
 
 #[test]
 fn exterior_idw_agrees_with_all_pairs_and_is_zero_beyond_the_cutoff() {
-    let (g, t, mut c, inner_x, inner_y) = moving_cell_scene();
-    let cutoff = 1.6;
+    let (near, far) = exterior_idw_against_all_pairs(1.6, 10.5);
+    // Both cases happen in this scene.
+    assert!(near > 50 && far > 50, "near {near}, far {far}");
+    // A cell across the east wall: wall nodes inside it carry its velocity.
+    let (near, far) = exterior_idw_against_all_pairs(1.6, 14.6);
+    assert!(near > 50 && far > 50, "near {near}, far {far}");
+    // A cutoff beyond the grid's diagonal: every source counts everywhere, and the padding
+    // must keep the convolution from wrapping round.
+    let (near, far) = exterior_idw_against_all_pairs(20.0, 10.5);
+    assert!(near > 1000 && far == 0, "near {near}, far {far}");
+}
+
+/// Checks every exterior node against the direct sum; the numbers of nodes with a nonzero
+/// velocity and with no source within the cutoff.
+fn exterior_idw_against_all_pairs(cutoff: f64, second_x: f64) -> (usize, usize) {
+    let (g, t, mut c, inner_x, inner_y) = two_cell_scene(second_x);
+    let wall_in_cell = (0..g.ny).any(|j| c.parent()[g.index(g.nx - 1, j)] != NO_PARENT);
+    assert_eq!(wall_in_cell, second_x > 14.0);
     let (mut vx, mut vy) = (vec![0.0; g.len()], vec![0.0; g.len()]);
     c.velocity(&t, Exterior::Idw { cutoff }, &mut vx, &mut vy)
         .unwrap();
     let eps = 1e-3 * 0.25;
     let parent = c.parent().to_vec();
+    // The sums are convolutions done by FFT, whose round-off is relative to the largest sum:
+    // at most ~ eps_mach log2(N) x sum(kernel) x max|v| in sum(w v), hence the bound on v =
+    // sum(w v) / sum(w) below. Any wrong weight costs far more (one source at the cutoff is
+    // 1/(cutoff^2 + eps^2) = 0.39 of sum(w)).
+    let reach = (cutoff / g.dx).ceil() as i64;
+    let mut kernel_sum = 0.0;
+    for dj in -reach..=reach {
+        for di in -reach..=reach {
+            let d2 = ((di * di + dj * dj) as f64) * g.dx * g.dx;
+            if (di, dj) != (0, 0) && d2 <= cutoff * cutoff {
+                kernel_sum += 1.0 / (d2 + eps * eps);
+            }
+        }
+    }
+    let v_max = inner_x
+        .iter()
+        .chain(&inner_y)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let log_n = ((4 * g.nx * g.ny) as f64).log2();
     let (mut near, mut far) = (0, 0);
     for j in 0..g.ny {
         for i in 0..g.nx {
@@ -533,15 +574,19 @@ fn exterior_idw_agrees_with_all_pairs_and_is_zero_beyond_the_cutoff() {
                 assert_eq!((vx[k], vy[k]), (0.0, 0.0), "node ({i}, {j})");
             } else {
                 let (ex, ey) = (sx / sw, sy / sw);
-                assert!((vx[k] - ex).abs() <= 1e-13 && (vy[k] - ey).abs() <= 1e-13);
+                let bound = 4.0 * f64::EPSILON * log_n * kernel_sum * v_max / sw;
+                let err = (vx[k] - ex).abs().max((vy[k] - ey).abs());
+                assert!(
+                    err <= bound,
+                    "node ({i}, {j}): off by {err:e}, bound {bound:e}"
+                );
                 if ex != 0.0 {
                     near += 1;
                 }
             }
         }
     }
-    // Both cases happen in this scene.
-    assert!(near > 50 && far > 50, "near {near}, far {far}");
+    (near, far)
 }
 
 #[test]
@@ -601,8 +646,9 @@ fn run_all(g: &GridGeometry, t: &Tissue) -> Vec<u64> {
     for ext in [
         Exterior::Zero,
         Exterior::Bilinear,
-        // A short cutoff keeps the test quick (the default reaches ~110 nodes here).
-        Exterior::Idw { cutoff: 1.0 },
+        // The default cutoff: ~110 nodes here, a window of ~500 x 500 nodes, whose FFTs run
+        // in parallel.
+        Exterior::idw_default(t).unwrap(),
     ] {
         let (mut vx, mut vy) = (vec![0.0; g.len()], vec![0.0; g.len()]);
         c.velocity(t, ext, &mut vx, &mut vy).unwrap();
