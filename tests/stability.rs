@@ -153,6 +153,66 @@ fn stiff_decay_exponential_stays_positive_and_decays_monotonically() {
 }
 
 // ---------------------------------------------------------------------------------------
+// ADI from a field that jumps at a Dirichlet wall, at a diffusion number of 284
+
+/// c = 1 at the west wall over c = 0, D = 32, zero flux elsewhere: 1D in x. Exact:
+/// c = 1 - sum 4/((2n+1) pi) sin(k_n x) e^{-D k_n^2 t}, k_n = (2n+1) pi / (2 L).
+fn wall_jump_exact(x: f64, t: f64, length: f64) -> f64 {
+    let mut c = 1.0;
+    for n in 0..2000 {
+        let m = (2 * n + 1) as f64 * std::f64::consts::PI;
+        let k = m / (2.0 * length);
+        c -= 4.0 / m * (k * x).sin() * (-32.0 * k * k * t).exp();
+    }
+    c
+}
+
+#[test]
+fn adi_from_a_jump_at_a_dirichlet_wall_keeps_the_maximum_principle_and_the_profile() {
+    // Peaceman-Rachford alone rang here: 1.84 next to the wall after one step, 0.60 against
+    // 1.00 after 40 (its highest modes damp by (1 - a/2)/(1 + a/2) ~ -0.996 a step). ADI's
+    // start-up steps (LOD half steps, Chemistry::startup_step) damp them.
+    let model = "model wall_jump
+time   { dt = 0.05; steps = 40; frames = 1 }
+domain { x = 0 .. 3; y = 0 .. 0.6; dx = 0.075 }
+numerics { diffusion = adi }
+species c {
+  diffusivity = 32
+  boundary west = dirichlet(1)
+}
+";
+    let mut e = engine(model, 1);
+    let nx = 41;
+    for step in 1..=40 {
+        e.advance().unwrap();
+        let c = field(&e, 0);
+        // ADI is not monotone, but what lies above the wall's value is within its error of
+        // the steady state (4e-8 at step 35); before the start-up it was 0.84.
+        let (lo, hi) = range(c);
+        assert!(
+            lo >= 0.0 && hi <= 1.0 + 1e-6,
+            "step {step}: c in [{lo}, {hi}], outside the wall's [0, 1]"
+        );
+        // The start-up's implicit Euler is first order: 5.9 % off at step 1, at this coarse
+        // dt. The error then falls as the profile smooths (measured 4.3e-4 at step 10, 4e-8
+        // at 40); without the start-up it was 64 % and 40 %.
+        let t = step as f64 * 0.05;
+        let tolerance = match step {
+            ..10 => 0.07,
+            10..40 => 1e-3,
+            _ => 1e-6,
+        };
+        for (i, v) in c[..nx].iter().enumerate() {
+            let exact = wall_jump_exact(i as f64 * 0.075, t, 3.0);
+            assert!(
+                (v - exact).abs() <= tolerance,
+                "step {step}, node {i}: {v} against the exact {exact}"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // Diffusivity contrast 1e4 between cells and background
 
 #[test]

@@ -307,6 +307,11 @@ pub enum ChemistryError {
 /// a small grid still has several blocks per thread. The results do not depend on it.
 const BLOCK_NODES: usize = 2048;
 
+/// ADI's first steps from t = 0 that are taken as two LOD half steps each
+/// ([`Chemistry::startup_step`]; Rannacher, Numer. Math. 43, 1984). Four implicit half steps
+/// leave no overshoot that tests/stability.rs can see.
+pub const ADI_STARTUP_STEPS: u32 = 2;
+
 /// The grid solver's state: one contiguous field per species and the time.
 #[derive(Debug, Clone)]
 pub struct Chemistry {
@@ -456,6 +461,7 @@ impl Chemistry {
     ///
     /// Explicit: c += dt (L c + A c + R) at once (the seed's scheme). LOD and ADI: reactions
     /// and advection explicitly from c, then the implicit diffusion sweeps (Lie splitting).
+    /// ADI's first [`ADI_STARTUP_STEPS`] steps from t = 0 are LOD half steps (Rannacher).
     /// With the exponential reaction scheme the increment is scaled by (1 - e^{-k dt})/(k dt),
     /// which treats the linear decay k exactly.
     pub fn step(
@@ -470,6 +476,13 @@ impl Chemistry {
             )));
         }
         self.validate(inputs)?;
+        // The first ADI_STARTUP_STEPS steps from t = 0 (a function of the time alone, so a
+        // resumed run takes the same steps).
+        if self.schemes.diffusion == DiffusionScheme::Adi
+            && self.time < (ADI_STARTUP_STEPS as f64 - 0.5) * dt
+        {
+            return self.startup_step(dt, inputs, reactions);
+        }
         for (s, sp) in inputs.species.iter().enumerate() {
             operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
         }
@@ -525,6 +538,34 @@ impl Chemistry {
         }
         self.time += dt;
         Ok(())
+    }
+
+    /// Rannacher's start-up for ADI: a step from t = 0 as two LOD steps of dt/2.
+    ///
+    /// Peaceman-Rachford damps the grid's highest modes by (1 - a/2)/(1 + a/2) per step,
+    /// about -1 at a large diffusion number a, so a jump in the initial data (a Dirichlet wall
+    /// next to a zero field) rings for hundreds of steps: 1.84 next to a wall held at 1, and
+    /// still 40 % off there 40 steps later, at D dt / dx^2 = 284. The implicit Euler sweeps of
+    /// LOD damp those modes by 1/(1 + a) instead. The start-up's local errors are O(dt^2),
+    /// so ADI stays second order in time.
+    fn startup_step(
+        &mut self,
+        dt: f64,
+        inputs: &StepInputs,
+        reactions: Option<&dyn Reactions>,
+    ) -> Result<(), ChemistryError> {
+        let t0 = self.time;
+        let schemes = self.schemes;
+        self.schemes.diffusion = DiffusionScheme::Lod;
+        let half = 0.5 * dt;
+        let mut done = self.step(half, inputs, reactions);
+        if done.is_ok() {
+            self.time = t0 + half;
+            done = self.step(half, inputs, reactions);
+        }
+        self.schemes = schemes;
+        self.time = t0 + dt;
+        done
     }
 
     /// Sets the nodes of every Dirichlet side to the given values (corners: the later side in
