@@ -1648,11 +1648,18 @@ fn main() -> Res<()> {
     std::fs::create_dir_all(&out)?;
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| "the bundled font does not load")?;
-    // One thread: wall times comparable between schemes and machines of any core count.
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build_global()?;
+    // One thread: wall times comparable between schemes and machines of any core count. The
+    // study runs on the pool's thread itself: called from outside, every parallel loop would
+    // hand its work to the worker and wait, and on short runs that hand-off was most of the
+    // time measured (the explicit scheme's 101-node runs 3 to 6 times slower).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| study(&out, scene, end, only.as_deref()).map_err(|e| e.to_string()))?;
+    Ok(())
+}
 
+/// Every problem, its tables and plots into `out`; with `scene`, the whole-scene runs too.
+fn study(out: &Path, scene: bool, end: f64, only: Option<&[String]>) -> Res<()> {
+    let out = out.to_path_buf();
     let mut rows = Vec::new();
     let clock = Instant::now();
     for (name, f) in [
