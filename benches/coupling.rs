@@ -13,7 +13,8 @@
 //! - `gather_hex_10000`: the same, gathering one field with its gradient.
 //!
 //! Group `velocity`, the advection velocity on the default scene's grid around the 60-cell
-//! patch, vertices moving radially outward (throughput = every grid node):
+//! patch, vertices moving radially outward (throughput = every grid node), each call inside
+//! the worker pool as in `polymorph run`:
 //! - `zero`, `bilinear`, `idw_default`: one call with each exterior rule; `idw_default` has
 //!   the default cutoff, 4 sqrt(mean target area).
 //!
@@ -109,6 +110,9 @@ fn velocity_default(c: &mut Criterion) {
     let mut cp = Coupling::new(g).unwrap();
     cp.scatter(&t).unwrap();
     let (mut vx, mut vy) = (vec![0.0; g.len()], vec![0.0; g.len()]);
+    // As `polymorph run` does: the call starts on a worker of the pool (RAYON_NUM_THREADS
+    // threads), so its parallel loops do not each hand work over from the bench's thread.
+    let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
     let mut group = c.benchmark_group("velocity");
     group.throughput(Throughput::Elements(g.len() as u64));
     for (name, exterior) in [
@@ -118,8 +122,10 @@ fn velocity_default(c: &mut Criterion) {
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                cp.velocity(&t, black_box(exterior), &mut vx, &mut vy)
-                    .unwrap();
+                pool.install(|| {
+                    cp.velocity(&t, black_box(exterior), &mut vx, &mut vy)
+                        .unwrap()
+                });
                 black_box(vx[g.len() / 2])
             })
         });
