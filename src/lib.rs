@@ -6,6 +6,7 @@
 
 pub mod chemistry;
 pub mod coupling;
+pub mod hash;
 pub mod io;
 pub mod ir;
 pub mod jit;
@@ -14,6 +15,7 @@ pub mod mechanics;
 pub mod report;
 pub mod sim;
 pub mod sweep;
+pub mod text;
 
 /// Exit codes shared by every command.
 pub mod exit {

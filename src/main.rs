@@ -528,7 +528,7 @@ fn run_in_pool(args: RunArgs) -> i32 {
             match serde_json::from_value::<Request>(json["request"].clone()) {
                 Ok(r) => {
                     // The stored text is what runs: it must be the text the run started with.
-                    let hash = polymorph::sim::run::fnv1a64(r.model_text.as_bytes());
+                    let hash = polymorph::hash::fnv1a64(r.model_text.as_bytes());
                     if hash != r.model_hash {
                         eprintln!(
                             "error: cannot resume {}: {} is damaged: its model text has hash {hash}, not the stored model_hash {}",
@@ -801,7 +801,7 @@ fn request_for(
         Err(_) => return Err(load_model(model, None, set).err().unwrap_or(exit::INVALID)),
     };
     Ok(polymorph::sim::run::Request {
-        model_hash: polymorph::sim::run::fnv1a64(text.as_bytes()),
+        model_hash: polymorph::hash::fnv1a64(text.as_bytes()),
         model_text: text,
         model_path: model.to_path_buf(),
         overrides: set.to_vec(),

@@ -4,7 +4,7 @@
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::*;
 use crate::jit::interp;
-use crate::lang::check::{plural, short};
+use crate::text::{plural, short, sig3};
 use std::fmt::Write;
 
 /// One species' explicit-scheme numbers.
@@ -196,28 +196,6 @@ fn fmt_bytes(b: usize) -> String {
     } else {
         format!("{:.1} MiB", b as f64 / (1024.0 * 1024.0))
     }
-}
-
-/// Three significant digits, trailing zeros dropped.
-pub fn sig3(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let mag = v.abs().log10().floor() as i32;
-    let trim = |s: String| -> String {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    };
-    if !(-4..6).contains(&mag) {
-        let s = format!("{v:.2e}");
-        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        return format!("{}e{e}", trim(m.to_string()));
-    }
-    let decimals = (2 - mag).max(0) as usize;
-    trim(format!("{v:.decimals$}"))
 }
 
 fn coef_text(ir: &ModelIr, c: &Coefficient, source: &str) -> String {

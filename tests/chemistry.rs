@@ -425,7 +425,7 @@ fn explicit_run_above_the_diffusion_limit_is_refused() {
         "diffusion number",
         "is 0.55",
         "the limit 0.5",
-        &format!("dt <= {}", polymorph::report::sig3(limit)),
+        &format!("dt <= {}", polymorph::text::sig3(limit)),
         "`numerics { diffusion = lod }`",
         "`numerics { diffusion = adi }`",
     ] {

@@ -64,8 +64,8 @@ fn default_scene_figures() {
         let expect = |d: f64| d * 1e-4 * (1.0 / 0.09 + 1.0 / 0.09);
         assert!((s.diffusion_typical - expect(32.0)).abs() < 1e-12);
         assert!((s.diffusion_max - expect(64.0)).abs() < 1e-12);
-        assert_eq!(report::sig3(s.diffusion_typical), "0.0711");
-        assert_eq!(report::sig3(s.diffusion_max), "0.142");
+        assert_eq!(polymorph::text::sig3(s.diffusion_typical), "0.0711");
+        assert_eq!(polymorph::text::sig3(s.diffusion_max), "0.142");
         assert!(s.diffusion_ok && s.decay_ok);
     }
     // c2 decays linearly at k2 = 0.1 everywhere.

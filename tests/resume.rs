@@ -3,7 +3,7 @@
 //! run, and an edited run.json. Each is refused with exit 1 and an `error:` plus `help:`,
 //! never a hang, a panic or a silently different run.
 
-use polymorph::sim::run::fnv1a64_bits;
+use polymorph::hash::fnv1a64_bits;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};

@@ -1,10 +1,11 @@
 //! The default scene's engine at its saved 60-cell state, shared by the benches that start
 //! from it.
 
+use polymorph::hash::fnv1a64;
 use polymorph::lang::check::{Options, check_file};
 use polymorph::sim::checkpoint;
 use polymorph::sim::engine::Engine;
-use polymorph::sim::run::{apply_time, fnv1a64};
+use polymorph::sim::run::apply_time;
 use std::path::Path;
 
 /// The saved state: `polymorph run models/morphogen_growth.pm --end 10.6` wrote it as the run

@@ -85,7 +85,7 @@ impl std::error::Error for StabilityError {}
 
 impl fmt::Display for StabilityError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let s3 = crate::report::sig3;
+        let s3 = crate::text::sig3;
         let (what, coef, fix) = match self.limit {
             Limit::Diffusion => (
                 "explicit diffusion number D dt (1/dx^2 + alpha/dy^2)",

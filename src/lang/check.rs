@@ -8,6 +8,7 @@ use super::parse;
 use crate::io::off;
 use crate::ir::expr::{Arena, BinOp, CellAttr, CellRef, Handle, Input, Ty, UnOp};
 use crate::ir::model::*;
+use crate::text::{digits, plural, short};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -320,32 +321,6 @@ fn nice_spacing(width: f64, h: f64) -> (f64, u64) {
     (width / n as f64, n)
 }
 
-/// A number as a person would write it: the fewest significant digits that give it back to
-/// within rounding noise (a relative 1e-12), so that 1000.2500000000001 shows as 1000.25 and
-/// 3 x 0.3 as 0.9; in exponent form (1e200, 2.5e-7) outside 1e-5 .. 1e9, where the plain
-/// form would be a long run of zeros.
-pub fn short(x: f64) -> String {
-    if !x.is_finite() || x == 0.0 {
-        return format!("{x}");
-    }
-    let plain = (1e-5..1e9).contains(&x.abs());
-    for d in 1..17 {
-        let r: f64 = format!("{x:.*e}", d - 1).parse().unwrap_or(x);
-        if (r - x).abs() <= 1e-12 * x.abs() {
-            return if plain {
-                format!("{r}")
-            } else {
-                format!("{r:e}")
-            };
-        }
-    }
-    if plain {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
 /// The most vertices a generated tissue may start with (60 B each and more in the mechanics'
 /// buffers: some 10 GB).
 const MAX_VERTICES: f64 = 1e8;
@@ -375,25 +350,6 @@ fn nearest_divisor(n: u64, d: u64) -> u64 {
         }
     }
     1
-}
-
-/// `n` and the noun, in the singular for 1: "1 frame", "3 frames".
-pub fn plural(n: impl std::fmt::Display, noun: &str) -> String {
-    let text = n.to_string();
-    if text == "1" {
-        format!("1 {noun}")
-    } else {
-        format!("{text} {noun}s")
-    }
-}
-
-/// `x` rounded to `d` significant digits.
-fn digits(x: f64, d: usize) -> String {
-    if !x.is_finite() || d == 0 {
-        return format!("{x}");
-    }
-    let rounded: f64 = format!("{x:.*e}", d - 1).parse().unwrap_or(x);
-    format!("{rounded}")
 }
 
 impl<'a> Checker<'a> {
@@ -1539,7 +1495,7 @@ impl<'a> Checker<'a> {
                     "pm::out-of-range",
                     format!(
                         "this tissue would have about {} vertices once its edges are cut to max_edge_length = {}, more than the {MAX_VERTICES:e} a run can hold",
-                        crate::report::sig3(vertices),
+                        crate::text::sig3(vertices),
                         short(lmax)
                     ),
                 )

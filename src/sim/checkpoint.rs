@@ -6,7 +6,7 @@
 //! every byte before it. Nothing is restored until the checksum and every value pass.
 
 use super::engine::{Counters, Engine};
-use super::run::fnv1a64_bits;
+use crate::hash::fnv1a64_bits;
 use crate::mechanics::Tissue;
 use std::io::{self, Read, Write};
 use std::path::Path;

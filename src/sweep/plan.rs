@@ -9,9 +9,10 @@
 use super::Error;
 use super::spec::Vary;
 use crate::exit;
+use crate::hash::fnv1a64;
 use crate::ir::model::ModelIr;
 use crate::sim::output::{number, write_atomically};
-use crate::sim::run::{Request, fnv1a64};
+use crate::sim::run::Request;
 use std::path::{Path, PathBuf};
 
 pub const MANIFEST: &str = "sweep.json";
