@@ -6,6 +6,7 @@
 
 pub mod chemistry;
 pub mod coupling;
+pub mod dynamics;
 pub mod hash;
 pub mod io;
 pub mod ir;
