@@ -3,6 +3,7 @@ pub mod off;
 pub mod render;
 pub mod vtk;
 pub mod vtk_read;
+mod xml;
 
 /// Reads a whole input file, refusing anything but a regular file: a device such as
 /// /dev/zero or a pipe may never end.

@@ -1,16 +1,16 @@
 //! Reads back what [`super::vtk`] writes: VTK XML PolyData (`.vtp`), StructuredGrid (`.vts`)
 //! and ParaView collections (`.pvd`).
 //!
-//! The XML is parsed by hand: the files use a small subset (elements, attributes, text, the
-//! `<?xml?>` declaration, comments) and the parser accepts exactly that, strictly. Arrays may
-//! be inline `binary` (base64 of a `UInt32` or `UInt64` byte count followed by the
+//! The XML is parsed by `roxmltree` (see [`super::xml`]), which accepts well-formed XML
+//! without a DTD; what VTK puts in it is checked here, strictly. Arrays may be inline `binary` (base64 of a `UInt32` or `UInt64` byte count followed by the
 //! little-endian data, as one stream or as two, as VTK itself writes them) or `ascii`.
 //! Compressed and appended data are refused with a clear message, as are big-endian files.
 //!
 //! Every error names the file and says what is wrong with it; no input makes the reader panic.
 
-use std::borrow::Cow;
 use std::path::{Path, PathBuf};
+
+use super::xml::{self, Element};
 
 /// Why a file could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -182,8 +182,9 @@ pub fn read_vtp(path: &Path) -> Result<CellsFrame, ReadError> {
         what,
         msg,
     };
-    let root = parse_xml(&text).map_err(&fail)?;
-    let header = vtk_header(&root, "PolyData").map_err(&fail)?;
+    let doc = xml::parse(&text).map_err(&fail)?;
+    let root = Element::root(&doc);
+    let header = vtk_header(root, "PolyData").map_err(&fail)?;
     let piece = root
         .only_child("PolyData")
         .and_then(|p| p.only_child("Piece"));
@@ -227,8 +228,9 @@ pub fn read_vts(path: &Path) -> Result<GridFrame, ReadError> {
         what,
         msg,
     };
-    let root = parse_xml(&text).map_err(&fail)?;
-    let header = vtk_header(&root, "StructuredGrid").map_err(&fail)?;
+    let doc = xml::parse(&text).map_err(&fail)?;
+    let root = Element::root(&doc);
+    let header = vtk_header(root, "StructuredGrid").map_err(&fail)?;
     let sg = root.only_child("StructuredGrid").map_err(&fail)?;
     let piece = sg.only_child("Piece").map_err(&fail)?;
     let extent = piece
@@ -286,22 +288,23 @@ pub fn read_pvd(path: &Path) -> Result<Vec<PvdEntry>, ReadError> {
         what,
         msg,
     };
-    let root = parse_xml(&text).map_err(&fail)?;
-    if root.name != "VTKFile" || root.attr("type") != Some("Collection") {
+    let doc = xml::parse(&text).map_err(&fail)?;
+    let root = Element::root(&doc);
+    if root.name() != "VTKFile" || root.attr("type") != Some("Collection") {
         return Err(fail(format!(
             "the root element is <{}> of type {:?}, not <VTKFile type=\"Collection\">",
-            root.name,
+            root.name(),
             root.attr("type").unwrap_or("")
         )));
     }
     let coll = root.only_child("Collection").map_err(&fail)?;
     let folder = path.parent().unwrap_or(Path::new(""));
     let mut out = Vec::new();
-    for (k, ds) in coll.children.iter().enumerate() {
-        if ds.name != "DataSet" {
+    for (k, ds) in coll.children().enumerate() {
+        if ds.name() != "DataSet" {
             return Err(fail(format!(
                 "entry {k} is a <{}>, not a <DataSet>",
-                ds.name
+                ds.name()
             )));
         }
         let t = ds
@@ -337,11 +340,11 @@ struct Header {
     prefix: usize,
 }
 
-fn vtk_header(root: &Element, kind: &str) -> Result<Header, String> {
-    if root.name != "VTKFile" {
+fn vtk_header(root: Element, kind: &str) -> Result<Header, String> {
+    if root.name() != "VTKFile" {
         return Err(format!(
             "the root element is <{}>, not <VTKFile>",
-            root.name
+            root.name()
         ));
     }
     match root.attr("type") {
@@ -373,14 +376,14 @@ fn vtk_header(root: &Element, kind: &str) -> Result<Header, String> {
     Ok(Header { prefix })
 }
 
-fn read_points(piece: &Element, h: &Header, n: usize) -> Result<(Vec<f64>, Vec<f64>), String> {
+fn read_points(piece: Element, h: &Header, n: usize) -> Result<(Vec<f64>, Vec<f64>), String> {
     let Some(points) = piece.child("Points") else {
         if n == 0 {
             return Ok((Vec::new(), Vec::new()));
         }
         return Err(format!("{n} points but no <Points> element"));
     };
-    let arrays: Vec<&Element> = points.children_named("DataArray").collect();
+    let arrays: Vec<Element> = points.children_named("DataArray").collect();
     let [el] = arrays[..] else {
         return Err(format!(
             "<Points> holds {} arrays; it needs exactly one",
@@ -410,7 +413,7 @@ fn read_points(piece: &Element, h: &Header, n: usize) -> Result<(Vec<f64>, Vec<f
 }
 
 fn read_polys(
-    polys: &Element,
+    polys: Element,
     h: &Header,
     nc: usize,
     np: usize,
@@ -463,12 +466,7 @@ fn read_polys(
     Ok((connectivity, offsets))
 }
 
-fn read_section(
-    piece: &Element,
-    tag: &str,
-    h: &Header,
-    n: usize,
-) -> Result<Vec<DataArray>, String> {
+fn read_section(piece: Element, tag: &str, h: &Header, n: usize) -> Result<Vec<DataArray>, String> {
     let Some(sec) = piece.child(tag) else {
         return Ok(Vec::new());
     };
@@ -496,7 +494,7 @@ fn read_section(
     Ok(out)
 }
 
-fn read_array(el: &Element, h: &Header) -> Result<DataArray, String> {
+fn read_array(el: Element, h: &Header) -> Result<DataArray, String> {
     let name = el.attr("Name").unwrap_or("").to_string();
     let ty = el.attr("type").ok_or("it has no type")?;
     let components = match el.attr("NumberOfComponents") {
@@ -525,7 +523,7 @@ fn read_array(el: &Element, h: &Header) -> Result<DataArray, String> {
     };
     let values = match el.attr("format").unwrap_or("ascii") {
         "binary" => {
-            let bytes = decode_base64(&el.text)?;
+            let bytes = decode_base64(&el.text())?;
             let data = strip_prefix(&bytes, h.prefix)?;
             if data.len() % width != 0 {
                 return Err(format!(
@@ -535,7 +533,7 @@ fn read_array(el: &Element, h: &Header) -> Result<DataArray, String> {
             }
             from_bytes(data, width, kind)?
         }
-        "ascii" => from_ascii(&el.text, width, kind)?,
+        "ascii" => from_ascii(&el.text(), width, kind)?,
         other => {
             return Err(format!(
                 "format=\"{other}\" is not supported (only inline binary or ascii)"
@@ -695,7 +693,7 @@ fn decode_base64(text: &str) -> Result<Vec<u8>, String> {
 }
 
 // ---------------------------------------------------------------------------
-// A small strict XML reader
+// The file as text
 
 fn read_text(path: &Path) -> Result<String, ReadError> {
     let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
@@ -710,247 +708,6 @@ fn read_text(path: &Path) -> Result<String, ReadError> {
             e.utf8_error().valid_up_to()
         ),
     })
-}
-
-#[derive(Debug)]
-struct Element<'a> {
-    name: &'a str,
-    attrs: Vec<(&'a str, Cow<'a, str>)>,
-    text: String,
-    children: Vec<Element<'a>>,
-}
-
-impl<'a> Element<'a> {
-    fn attr(&self, key: &str) -> Option<&str> {
-        self.attrs
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| v.as_ref())
-    }
-
-    fn child(&self, name: &str) -> Option<&Element<'a>> {
-        self.children.iter().find(|c| c.name == name)
-    }
-
-    fn children_named<'s>(&'s self, name: &'s str) -> impl Iterator<Item = &'s Element<'a>> {
-        self.children.iter().filter(move |c| c.name == name)
-    }
-
-    fn only_child<'s>(&'s self, name: &'s str) -> Result<&'s Element<'a>, String> {
-        let mut it = self.children_named(name);
-        match (it.next(), it.next()) {
-            (Some(c), None) => Ok(c),
-            (None, _) => Err(format!("<{}> has no <{name}>", self.name)),
-            (Some(_), Some(_)) => Err(format!(
-                "<{}> has several <{name}> elements; only one is supported",
-                self.name
-            )),
-        }
-    }
-
-    fn count_attr(&self, key: &str) -> Result<usize, String> {
-        let v = self
-            .attr(key)
-            .ok_or_else(|| format!("<{}> has no {key}", self.name))?;
-        v.trim()
-            .parse()
-            .map_err(|_| format!("{key}=\"{v}\" is not a count"))
-    }
-}
-
-/// Line number (from 1) of byte `pos`.
-fn line_of(text: &str, pos: usize) -> usize {
-    text.as_bytes()[..pos.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
-}
-
-fn parse_xml(text: &str) -> Result<Element<'_>, String> {
-    let at = |pos: usize, msg: &str| format!("line {}: {msg}", line_of(text, pos));
-    let b = text.as_bytes();
-    let mut pos = 0;
-    let mut stack: Vec<Element> = Vec::new();
-    let mut root: Option<Element> = None;
-    while pos < b.len() {
-        if b[pos] != b'<' {
-            let end = text[pos..].find('<').map_or(b.len(), |k| pos + k);
-            let raw = &text[pos..end];
-            match stack.last_mut() {
-                Some(el) => el.text.push_str(&unescape(raw).map_err(|m| at(pos, &m))?),
-                None if raw.trim().is_empty() => {}
-                None => return Err(at(pos, "text outside the root element")),
-            }
-            pos = end;
-            continue;
-        }
-        let rest = &text[pos..];
-        if rest.starts_with("<?") {
-            let end = rest
-                .find("?>")
-                .ok_or_else(|| at(pos, "unterminated <? ... ?>"))?;
-            pos += end + 2;
-        } else if rest.starts_with("<!--") {
-            let end = rest
-                .find("-->")
-                .ok_or_else(|| at(pos, "unterminated comment"))?;
-            pos += end + 3;
-        } else if rest.starts_with("<!") {
-            return Err(at(pos, "DOCTYPE and CDATA are not supported"));
-        } else if let Some(close) = rest.strip_prefix("</") {
-            let end = close
-                .find('>')
-                .ok_or_else(|| at(pos, "unterminated closing tag"))?;
-            let name = close[..end].trim();
-            let Some(el) = stack.pop() else {
-                return Err(at(pos, &format!("</{name}> closes nothing")));
-            };
-            if el.name != name {
-                return Err(at(pos, &format!("</{name}> closes <{}>", el.name)));
-            }
-            pos += 2 + end + 1;
-            finish(el, &mut stack, &mut root).map_err(|m| at(pos, &m))?;
-        } else {
-            let (el, self_closing, len) = parse_tag(&text[pos..]).map_err(|m| at(pos, &m))?;
-            pos += len;
-            if self_closing {
-                finish(el, &mut stack, &mut root).map_err(|m| at(pos, &m))?;
-            } else {
-                stack.push(el);
-            }
-        }
-    }
-    if let Some(el) = stack.last() {
-        return Err(format!(
-            "the file ends inside <{}> (is it truncated?)",
-            el.name
-        ));
-    }
-    root.ok_or_else(|| "there is no root element (is the file empty?)".to_string())
-}
-
-fn finish<'a>(
-    el: Element<'a>,
-    stack: &mut Vec<Element<'a>>,
-    root: &mut Option<Element<'a>>,
-) -> Result<(), String> {
-    match stack.last_mut() {
-        Some(parent) => parent.children.push(el),
-        None if root.is_none() => *root = Some(el),
-        None => return Err(format!("a second root element <{}>", el.name)),
-    }
-    Ok(())
-}
-
-/// Parses `<name a="v" ...>` or `<name .../>` at the start of `s`: the element, whether it
-/// closes itself, and the tag's length in bytes.
-fn parse_tag(s: &str) -> Result<(Element<'_>, bool, usize), String> {
-    let b = s.as_bytes();
-    let is_name = |c: u8| c.is_ascii_alphanumeric() || matches!(c, b'_' | b'-' | b'.' | b':');
-    let mut i = 1;
-    while i < b.len() && is_name(b[i]) {
-        i += 1;
-    }
-    if i == 1 {
-        return Err("a '<' that starts no tag".to_string());
-    }
-    let mut el = Element {
-        name: &s[1..i],
-        attrs: Vec::new(),
-        text: String::new(),
-        children: Vec::new(),
-    };
-    loop {
-        while i < b.len() && b[i].is_ascii_whitespace() {
-            i += 1;
-        }
-        match b.get(i) {
-            None => return Err(format!("the tag <{}> is not closed", el.name)),
-            Some(b'>') => return Ok((el, false, i + 1)),
-            Some(b'/') if b.get(i + 1) == Some(&b'>') => return Ok((el, true, i + 2)),
-            _ => {}
-        }
-        let k0 = i;
-        while i < b.len() && is_name(b[i]) {
-            i += 1;
-        }
-        if i == k0 {
-            return Err(format!(
-                "unexpected {:?} in the tag <{}>",
-                s[i..].chars().next().unwrap_or(' '),
-                el.name
-            ));
-        }
-        let key = &s[k0..i];
-        while i < b.len() && b[i].is_ascii_whitespace() {
-            i += 1;
-        }
-        if b.get(i) != Some(&b'=') {
-            return Err(format!("the attribute {key} of <{}> has no value", el.name));
-        }
-        i += 1;
-        while i < b.len() && b[i].is_ascii_whitespace() {
-            i += 1;
-        }
-        let q = match b.get(i) {
-            Some(&q) if q == b'"' || q == b'\'' => q,
-            _ => return Err(format!("the value of {key} in <{}> is not quoted", el.name)),
-        };
-        let v0 = i + 1;
-        let len = s[v0..]
-            .bytes()
-            .position(|c| c == q)
-            .ok_or_else(|| format!("the value of {key} in <{}> is not closed", el.name))?;
-        let raw = &s[v0..v0 + len];
-        if raw.contains('<') {
-            return Err(format!("the value of {key} in <{}> holds a '<'", el.name));
-        }
-        if el.attrs.iter().any(|(k, _)| *k == key) {
-            return Err(format!("<{}> has the attribute {key} twice", el.name));
-        }
-        el.attrs.push((key, unescape(raw)?));
-        i = v0 + len + 1;
-    }
-}
-
-/// Replaces XML's predefined and numeric character references.
-fn unescape(s: &str) -> Result<Cow<'_, str>, String> {
-    if !s.contains('&') {
-        return Ok(Cow::Borrowed(s));
-    }
-    let mut out = String::with_capacity(s.len());
-    let mut rest = s;
-    while let Some(k) = rest.find('&') {
-        out.push_str(&rest[..k]);
-        let after = &rest[k + 1..];
-        let end = after
-            .find(';')
-            .ok_or_else(|| format!("an '&' without ';' in {s:?}"))?;
-        let ent = &after[..end];
-        let c = match ent {
-            "amp" => '&',
-            "lt" => '<',
-            "gt" => '>',
-            "quot" => '"',
-            "apos" => '\'',
-            _ => {
-                let code = if let Some(h) = ent.strip_prefix("#x") {
-                    u32::from_str_radix(h, 16).ok()
-                } else if let Some(d) = ent.strip_prefix('#') {
-                    d.parse().ok()
-                } else {
-                    None
-                };
-                code.and_then(char::from_u32)
-                    .ok_or_else(|| format!("unknown entity &{ent};"))?
-            }
-        };
-        out.push(c);
-        rest = &after[end + 1..];
-    }
-    out.push_str(rest);
-    Ok(Cow::Owned(out))
 }
 
 #[cfg(test)]
@@ -1334,5 +1091,61 @@ mod tests {
                 assert!(read_vtp(&p).is_err(), "a cut at {n} bytes was accepted");
             }
         }
+    }
+
+    /// Removing any one markup character of a valid file gives an error or a file that still
+    /// reads, never a panic.
+    #[test]
+    fn every_removed_markup_character_is_handled() {
+        let dir = TempDir::new("mutate");
+        let good = dir.path("good.vtp");
+        crate::io::vtk::write_vtp(
+            &good,
+            &CellMesh {
+                x: &[0.0, 1.0, 0.0],
+                y: &[0.0, 0.0, 1.0],
+                offsets: &[0, 3],
+            },
+            &[Field {
+                name: "type",
+                data: FieldData::I32(&[1]),
+            }],
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&good).unwrap();
+        let p = dir.path("cut.vtp");
+        for (k, c) in text.char_indices() {
+            if !"<>/=\"?!".contains(c) {
+                continue;
+            }
+            let mut cut = text.clone();
+            cut.remove(k);
+            std::fs::write(&p, &cut).unwrap();
+            if let Err(e) = read_vtp(&p) {
+                assert!(e.to_string().contains(&p.display().to_string()), "{e}");
+            }
+        }
+    }
+
+    /// Elements nested a hundred thousand deep are refused without exhausting the stack.
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        let dir = TempDir::new("deep");
+        let p = dir.path("deep.vts");
+        let depth = 100_000;
+        let mut text = "<VTKFile type=\"StructuredGrid\">".to_string();
+        text.push_str(&"<a>".repeat(depth));
+        text.push_str(&"</a>".repeat(depth));
+        text.push_str("</VTKFile>");
+        std::fs::write(&p, &text).unwrap();
+        let e = read_vts(&p).unwrap_err().to_string();
+        assert!(e.contains("<VTKFile> has no <StructuredGrid>"), "{e}");
+        text.truncate(text.len() - "</a></VTKFile>".len());
+        std::fs::write(&p, &text).unwrap();
+        let e = read_vts(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("the file ends inside <a> (is it truncated?)"),
+            "{e}"
+        );
     }
 }
