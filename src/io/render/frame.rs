@@ -1,0 +1,175 @@
+//! One frame: the heat map, the cells, the axes, the time stamp and the panel, drawn into an
+//! RGB buffer and written as a PNG.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::cells::draw_cells;
+use super::heat_map::draw_heat_map;
+use super::layout::{
+    BOTTOM_LABELS, Chart, DrawResult, FrameLayout, LEFT_LABELS, Metrics, Panel, Root, layout,
+};
+use super::options::{RenderError, RenderOptions, check_options};
+use super::panel::draw_panel;
+use super::plan::{Plan, panel_of, plan};
+use super::png::write_png;
+use super::text::{FONT, TickFormat, format_time, register_font, ticks};
+use crate::io::vtk_read::{CellsFrame, GridFrame};
+
+/// The layout [`render_frame`] uses for these data and options: where the plot lies and
+/// how domain coordinates map to pixels.
+pub fn frame_layout(
+    cells: Option<&CellsFrame>,
+    grid: Option<&GridFrame>,
+    opts: &RenderOptions,
+) -> Result<FrameLayout, RenderError> {
+    check_options(opts)?;
+    let p = plan(cells, grid, opts)?;
+    Ok(layout(cells, grid, opts, panel_of(&p, cells, opts)))
+}
+
+fn draw_err(path: &Path) -> impl Fn(String) -> RenderError + '_ {
+    move |msg| RenderError::Draw {
+        path: path.to_path_buf(),
+        msg,
+    }
+}
+
+/// Draws one frame to `path` (PNG). `time` is written as the stamp `t = ...`. Either the
+/// cells or the grid may be missing (a run without species, or without mechanics).
+pub fn render_frame(
+    cells: Option<&CellsFrame>,
+    grid: Option<&GridFrame>,
+    opts: &RenderOptions,
+    time: f64,
+    path: &Path,
+) -> Result<(), RenderError> {
+    check_options(opts)?;
+    register_font()?;
+    let plan = plan(cells, grid, opts)?;
+    let panel = panel_of(&plan, cells, opts);
+    let lay = layout(cells, grid, opts, panel);
+    let (w, h) = (opts.width, opts.height);
+    let mut buf = vec![255u8; 3 * w as usize * h as usize];
+    if let Some(g) = grid {
+        draw_heat_map(&mut buf, w, g, &plan, &lay)?;
+    }
+    draw_rest(&mut buf, cells, &plan, panel, &lay, opts, time, path)?;
+    write_png(path, &buf, w, h)
+}
+
+/// Everything on top of the heat map, in this order: the cells, the white margins that clip
+/// them, the axes, the time stamp and the panel.
+#[allow(clippy::too_many_arguments)]
+fn draw_rest(
+    buf: &mut [u8],
+    cells: Option<&CellsFrame>,
+    plan: &Plan,
+    panel: Panel,
+    lay: &FrameLayout,
+    opts: &RenderOptions,
+    time: f64,
+    path: &Path,
+) -> Result<(), RenderError> {
+    let fail = draw_err(path);
+    let e = |e: DrawingAreaErrorKind<_>| fail(e.to_string());
+    let m = Metrics {
+        s: (f64::from(opts.width) / 1200.0).min(f64::from(opts.height) / 1000.0),
+    };
+    let root = BitMapBackend::with_buffer(buf, (opts.width, opts.height)).into_drawing_area();
+
+    // Axes: a chart whose plotting area is exactly the layout's box.
+    let (ll, bl) = (m.px(LEFT_LABELS), m.px(BOTTOM_LABELS));
+    let area = root.clone().shrink(
+        (lay.left - ll, lay.top),
+        ((lay.w + ll) as u32, (lay.h + bl) as u32),
+    );
+    let mut chart = ChartBuilder::on(&area)
+        .x_label_area_size(bl)
+        .y_label_area_size(ll)
+        .build_cartesian_2d(lay.x0..lay.x1, lay.y0..lay.y1)
+        .map_err(e)?;
+
+    if let Some(c) = cells {
+        draw_cells(&mut chart, c, plan, lay.scale().0).map_err(e)?;
+    }
+    clip_to_plot(&root, lay, opts).map_err(e)?;
+    draw_axes(&mut chart, &root, lay, &m).map_err(e)?;
+    draw_stamp(&root, lay, &m, time).map_err(e)?;
+    draw_panel(&root, &m, plan, panel, lay, opts).map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Whatever was drawn outside the plot (cells beyond a fixed domain) goes.
+fn clip_to_plot(root: &Root, lay: &FrameLayout, opts: &RenderOptions) -> DrawResult {
+    let (pw, ph) = (opts.width as i32, opts.height as i32);
+    for [(x0, y0), (x1, y1)] in [
+        [(0, 0), (pw, lay.top)],
+        [(0, lay.top + lay.h), (pw, ph)],
+        [(0, lay.top), (lay.left, lay.top + lay.h)],
+        [(lay.left + lay.w, lay.top), (pw, lay.top + lay.h)],
+    ] {
+        if x1 > x0 && y1 > y0 {
+            root.draw(&Rectangle::new(
+                [(x0, y0), (x1 - 1, y1 - 1)],
+                WHITE.filled(),
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// The axes with their ticks and names, and a frame around the plot.
+fn draw_axes(chart: &mut Chart, root: &Root, lay: &FrameLayout, m: &Metrics) -> DrawResult {
+    let label_font = (FONT, m.font(24.0)).into_font().color(&BLACK);
+    let desc_font = (FONT, m.font(28.0)).into_font().color(&BLACK);
+    let n_x = ((lay.w as f64 / (m.s * 110.0)) as usize).clamp(2, 10);
+    let n_y = ((lay.h as f64 / (m.s * 80.0)) as usize).clamp(2, 10);
+    let (xt, n_x) = ticks(lay.x0, lay.x1, n_x);
+    let (yt, n_y) = ticks(lay.y0, lay.y1, n_y);
+    let xf = TickFormat::new(&xt, lay.x0, lay.x1);
+    let yf = TickFormat::new(&yt, lay.y0, lay.y1);
+    let xfmt = move |v: &f64| xf.fmt(*v);
+    let yfmt = move |v: &f64| yf.fmt(*v);
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(n_x)
+        .y_labels(n_y)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
+        .label_style(label_font)
+        .axis_desc_style(desc_font)
+        .set_all_tick_mark_size(m.px(8.0))
+        .axis_style(BLACK.stroke_width(m.px(2.0).max(1) as u32))
+        .x_desc(xf.label("x"))
+        .y_desc(yf.label("y"))
+        .draw()?;
+    let (r, b) = (lay.left + lay.w - 1, lay.top + lay.h - 1);
+    root.draw(&PathElement::new(
+        vec![
+            (lay.left, lay.top),
+            (r, lay.top),
+            (r, b),
+            (lay.left, b),
+            (lay.left, lay.top),
+        ],
+        BLACK.stroke_width(m.px(2.0).max(1) as u32),
+    ))
+}
+
+/// The time stamp, above the plot's left corner.
+fn draw_stamp(root: &Root, lay: &FrameLayout, m: &Metrics, time: f64) -> DrawResult {
+    let stamp = format!("t = {}", format_time(time));
+    root.draw(&Text::new(
+        stamp,
+        (lay.left, lay.top - m.px(14.0)),
+        (FONT, m.font(32.0))
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Bottom)),
+    ))
+}
