@@ -33,116 +33,13 @@ use std::io::{self, Write as _};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+mod tissue;
+
+pub use tissue::{OffError, OffTissue, OffWarning};
+
 /// A polygon whose |signed area| is at most this times the square of its
 /// bounding-box size (the larger of width and height) counts as zero-area.
 pub const ZERO_AREA_TOLERANCE: f64 = 1e-14;
-
-/// A tissue read from .off: flat, contiguous arrays (polygon p's vertices are
-/// `x[offsets[p]..offsets[p+1]]`).
-///
-/// `offsets` has `cell_count() + 1` entries, starting at 0; `phase[p]` is the
-/// phase (0 or 1) of polygon p. Polygons read by [`parse_off`] are simple,
-/// counter-clockwise and own their vertices.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OffTissue {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub offsets: Vec<usize>,
-    pub phase: Vec<u8>,
-}
-
-impl Default for OffTissue {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl OffTissue {
-    /// An empty tissue (no cells; `offsets == [0]`).
-    pub fn new() -> Self {
-        OffTissue {
-            x: Vec::new(),
-            y: Vec::new(),
-            offsets: vec![0],
-            phase: Vec::new(),
-        }
-    }
-
-    /// Number of cells (polygons).
-    pub fn cell_count(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
-    /// Total number of vertices over all polygons.
-    pub fn vertex_count(&self) -> usize {
-        self.x.len()
-    }
-
-    /// The x and y coordinates of polygon `p`. Panics if `p >= cell_count()`.
-    pub fn polygon(&self, p: usize) -> (&[f64], &[f64]) {
-        let range = self.offsets[p]..self.offsets[p + 1];
-        (&self.x[range.clone()], &self.y[range])
-    }
-
-    /// Appends a polygon as given (no validation, no re-orientation; see
-    /// [`check_polygon`]). Panics if `x` and `y` differ in length.
-    pub fn push_polygon(&mut self, x: &[f64], y: &[f64], phase: u8) {
-        assert_eq!(
-            x.len(),
-            y.len(),
-            "polygon x and y must have the same length"
-        );
-        if self.offsets.is_empty() {
-            self.offsets.push(self.x.len());
-        }
-        self.x.extend_from_slice(x);
-        self.y.extend_from_slice(y);
-        self.offsets.push(self.x.len());
-        self.phase.push(phase);
-    }
-}
-
-/// A non-fatal remark about a tissue file (e.g. a clockwise face that was
-/// re-oriented).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OffWarning {
-    /// 1-based line number.
-    pub line: usize,
-    pub message: String,
-}
-
-impl fmt::Display for OffWarning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}: {}", self.line, self.message)
-    }
-}
-
-/// Why a tissue file was rejected: file, 1-based line (0 when the file could
-/// not be read at all), reason, and an optional hint.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
-#[error("{path}:{line}: {message}")]
-pub struct OffError {
-    pub path: String,
-    pub line: usize,
-    pub message: String,
-    pub help: Option<String>,
-}
-
-impl OffError {
-    pub fn new(path: &str, line: usize, message: impl Into<String>) -> Self {
-        OffError {
-            path: path.to_string(),
-            line,
-            message: message.into(),
-            help: None,
-        }
-    }
-
-    pub fn with_help(mut self, help: impl Into<String>) -> Self {
-        self.help = Some(help.into());
-        self
-    }
-}
 
 /// What is wrong with a polygon (see [`check_polygon`]). Vertex and edge
 /// numbers are positions within the polygon; edge `i` runs from vertex `i` to
@@ -479,9 +376,25 @@ fn parse_faces(
 ) -> Result<(OffTissue, Vec<OffWarning>, Vec<usize>), OffError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut records = Records::new(text);
-    let mut warnings = Vec::new();
+    let (nv, nf) = parse_header(&mut records, path)?;
+    let vertices = parse_vertices(&mut records, path, nv, text.len())?;
+    let faces = parse_polygons(&mut records, path, &vertices, nf, text.len())?;
+    if let Some((line, content)) = records.next_record() {
+        let tok = content.split_whitespace().next().unwrap_or_default();
+        return Err(OffError::new(
+            path,
+            line,
+            format!("unexpected `{tok}` after the last face"),
+        )
+        .with_help(format!(
+            "the header declares nf = {nf} faces; remove the extra lines or correct the face count"
+        )));
+    }
+    Ok(faces)
+}
 
-    // Header, optionally followed by the counts on the same line.
+/// The `OFF` header and the counts (on its line or the next): (nv, nf).
+fn parse_header(records: &mut Records, path: &str) -> Result<(usize, usize), OffError> {
     let Some((header_line, content)) = records.next_record() else {
         return Err(OffError::new(
             path,
@@ -515,82 +428,120 @@ fn parse_faces(
     } else {
         (header_line, rest)
     };
-    let (nv, nf) = parse_counts(path, counts_line, &count_tokens)?;
+    parse_counts(path, counts_line, &count_tokens)
+}
 
-    // Vertices.
-    let capacity = nv.min(text.len() / 6 + 1);
-    let mut vx = Vec::with_capacity(capacity);
-    let mut vy = Vec::with_capacity(capacity);
-    let mut vphase: Vec<u8> = Vec::with_capacity(capacity);
+/// The vertex lines: coordinates and the phase (z) of each vertex.
+struct Vertices {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    phase: Vec<u8>,
+}
+
+/// The `nv` vertex lines after the counts.
+fn parse_vertices(
+    records: &mut Records,
+    path: &str,
+    nv: usize,
+    text_len: usize,
+) -> Result<Vertices, OffError> {
+    let capacity = nv.min(text_len / 6 + 1);
+    let mut v = Vertices {
+        x: Vec::with_capacity(capacity),
+        y: Vec::with_capacity(capacity),
+        phase: Vec::with_capacity(capacity),
+    };
     for i in 0..nv {
         let Some((line, content)) = records.next_record() else {
             return Err(OffError::new(path, records.last_line(), format!("file ends after {i} of {nv} vertices"))
                 .with_help(format!("the header declares nv = {nv} vertices; add the missing vertex lines or correct the count")));
         };
-        let mut tokens = content.split_whitespace();
-        let mut coords = [0.0f64; 3];
-        for (c, name) in ["x", "y", "z"].into_iter().enumerate() {
-            let Some(tok) = tokens.next() else {
-                return Err(OffError::new(
-                    path,
-                    line,
-                    format!(
-                        "vertex {i} has only {}: expected `x y z`",
-                        count(c, "coordinate", "coordinates")
-                    ),
-                )
-                .with_help("every vertex line is `x y z`, where z is the cell phase (0 or 1)"));
-            };
-            let value: f64 = tok.parse().map_err(|_| {
-                OffError::new(
-                    path,
-                    line,
-                    format!("`{tok}` is not a number ({name} coordinate of vertex {i})"),
-                )
-            })?;
-            if !value.is_finite() {
-                return Err(OffError::new(
-                    path,
-                    line,
-                    format!("{name} coordinate of vertex {i} is `{tok}`, which is not finite"),
-                )
-                .with_help("coordinates must be finite numbers (no NaN or infinity)"));
-            }
-            coords[c] = value;
-        }
-        if let Some(extra) = tokens.next() {
-            return Err(OffError::new(path, line, format!("unexpected `{extra}` after the coordinates of vertex {i}"))
-                .with_help(format!(
-                    "a vertex line is exactly `x y z`; if this is a face line, the header's vertex count nv = {nv} is too large"
-                )));
-        }
-        let z = coords[2].round();
-        let phase = if z == 0.0 {
-            0
-        } else if z == 1.0 {
-            1
-        } else {
+        let (x, y, phase) = parse_vertex(path, line, content, i, nv)?;
+        v.x.push(x);
+        v.y.push(y);
+        v.phase.push(phase);
+    }
+    Ok(v)
+}
+
+/// Vertex line `i`, `x y z`: its coordinates and its phase (z, 0 or 1).
+fn parse_vertex(
+    path: &str,
+    line: usize,
+    content: &str,
+    i: usize,
+    nv: usize,
+) -> Result<(f64, f64, u8), OffError> {
+    let mut tokens = content.split_whitespace();
+    let mut coords = [0.0f64; 3];
+    for (c, name) in ["x", "y", "z"].into_iter().enumerate() {
+        let Some(tok) = tokens.next() else {
             return Err(OffError::new(
                 path,
                 line,
                 format!(
-                    "vertex {i} has z = {}; z is the cell phase and must be 0 or 1",
-                    coords[2]
+                    "vertex {i} has only {}: expected `x y z`",
+                    count(c, "coordinate", "coordinates")
                 ),
             )
-            .with_help(
-                "a polygon takes its phase from the z of its first vertex, rounded to 0 or 1",
-            ));
+            .with_help("every vertex line is `x y z`, where z is the cell phase (0 or 1)"));
         };
-        vx.push(coords[0]);
-        vy.push(coords[1]);
-        vphase.push(phase);
+        let value: f64 = tok.parse().map_err(|_| {
+            OffError::new(
+                path,
+                line,
+                format!("`{tok}` is not a number ({name} coordinate of vertex {i})"),
+            )
+        })?;
+        if !value.is_finite() {
+            return Err(OffError::new(
+                path,
+                line,
+                format!("{name} coordinate of vertex {i} is `{tok}`, which is not finite"),
+            )
+            .with_help("coordinates must be finite numbers (no NaN or infinity)"));
+        }
+        coords[c] = value;
     }
+    if let Some(extra) = tokens.next() {
+        return Err(OffError::new(path, line, format!("unexpected `{extra}` after the coordinates of vertex {i}"))
+            .with_help(format!(
+                "a vertex line is exactly `x y z`; if this is a face line, the header's vertex count nv = {nv} is too large"
+            )));
+    }
+    let z = coords[2].round();
+    let phase = if z == 0.0 {
+        0
+    } else if z == 1.0 {
+        1
+    } else {
+        return Err(OffError::new(
+            path,
+            line,
+            format!(
+                "vertex {i} has z = {}; z is the cell phase and must be 0 or 1",
+                coords[2]
+            ),
+        )
+        .with_help("a polygon takes its phase from the z of its first vertex, rounded to 0 or 1"));
+    };
+    Ok((coords[0], coords[1], phase))
+}
 
-    // Faces.
+/// The `nf` face lines after the vertices, as cells: the tissue, its warnings and the line
+/// of every face.
+fn parse_polygons(
+    records: &mut Records,
+    path: &str,
+    vertices: &Vertices,
+    nf: usize,
+    text_len: usize,
+) -> Result<(OffTissue, Vec<OffWarning>, Vec<usize>), OffError> {
+    let nv = vertices.x.len();
     let mut tissue = OffTissue::new();
-    tissue.phase.reserve(nf.min(text.len() / 8 + 1));
-    tissue.offsets.reserve(nf.min(text.len() / 8 + 1));
+    tissue.phase.reserve(nf.min(text_len / 8 + 1));
+    tissue.offsets.reserve(nf.min(text_len / 8 + 1));
+    let mut warnings = Vec::new();
     let mut indices: Vec<usize> = Vec::new();
     let mut used_by: Vec<usize> = vec![usize::MAX; nv]; // last face that used each vertex
     let mut checker = PolygonChecker::default();
@@ -609,6 +560,33 @@ fn parse_faces(
             return Err(OffError::new(path, records.last_line(), format!("file ends after {f} of {nf} faces"))
                 .with_help(format!("the header declares nf = {nf} faces; add the missing face lines or correct the count")));
         };
+        let face = FaceLine { path, line, f, nv };
+        face.indices(content, &range_text, &mut used_by, &mut indices)?;
+        face.push(&mut tissue, &mut warnings, &mut checker, vertices, &indices)?;
+        face_lines.push(line);
+    }
+    Ok((tissue, warnings, face_lines))
+}
+
+/// Face `f` of a file with `nv` vertices, on `line`.
+struct FaceLine<'a> {
+    path: &'a str,
+    line: usize,
+    f: usize,
+    nv: usize,
+}
+
+impl FaceLine<'_> {
+    /// Reads the line `k i1 ... ik` into `indices`; `used_by` holds the last face that used
+    /// each vertex, so a vertex used twice by one face is found in one pass.
+    fn indices(
+        &self,
+        content: &str,
+        range_text: &str,
+        used_by: &mut [usize],
+        indices: &mut Vec<usize>,
+    ) -> Result<(), OffError> {
+        let FaceLine { path, line, f, nv } = *self;
         let mut tokens = content.split_whitespace();
         let k_tok = tokens.next().unwrap_or_default();
         let k: usize = k_tok.parse().map_err(|_| {
@@ -648,34 +626,7 @@ fn parse_faces(
                     "a face line is `k i1 ... ik`: k must equal the number of indices that follow",
                 ));
             };
-            let v = match tok.parse::<usize>() {
-                Ok(v) => v,
-                Err(_) if tok.parse::<i128>().is_ok() => {
-                    return Err(OffError::new(
-                        path,
-                        line,
-                        format!("vertex index {tok} of face {f} is out of range: {range_text}"),
-                    )
-                    .with_help("vertex indices are 0-based: the first vertex line is vertex 0"));
-                }
-                Err(_) => {
-                    return Err(OffError::new(
-                        path,
-                        line,
-                        format!(
-                            "`{tok}` is not a vertex index (face {f}): expected a non-negative integer"
-                        ),
-                    ));
-                }
-            };
-            if v >= nv {
-                return Err(OffError::new(
-                    path,
-                    line,
-                    format!("vertex index {v} of face {f} is out of range: {range_text}"),
-                )
-                .with_help("vertex indices are 0-based: the first vertex line is vertex 0"));
-            }
+            let v = self.index(tok, range_text)?;
             if used_by[v] == f {
                 return Err(
                     OffError::new(path, line, format!("face {f} uses vertex {v} twice"))
@@ -697,26 +648,64 @@ fn parse_faces(
             )
             .with_help("per-face colours and other data are not supported; remove them (or correct the face's vertex count k)"));
         }
+        Ok(())
+    }
 
-        let start = tissue.x.len();
-        for &v in &indices {
-            tissue.x.push(vx[v]);
-            tissue.y.push(vy[v]);
+    /// One vertex index of the face, checked against the vertex count.
+    fn index(&self, tok: &str, range_text: &str) -> Result<usize, OffError> {
+        let FaceLine { path, line, f, nv } = *self;
+        let out_of_range = |v: &dyn fmt::Display| {
+            OffError::new(
+                path,
+                line,
+                format!("vertex index {v} of face {f} is out of range: {range_text}"),
+            )
+            .with_help("vertex indices are 0-based: the first vertex line is vertex 0")
+        };
+        match tok.parse::<usize>() {
+            Ok(v) if v >= nv => Err(out_of_range(&v)),
+            Ok(v) => Ok(v),
+            Err(_) if tok.parse::<i128>().is_ok() => Err(out_of_range(&tok)),
+            Err(_) => Err(OffError::new(
+                path,
+                line,
+                format!(
+                    "`{tok}` is not a vertex index (face {f}): expected a non-negative integer"
+                ),
+            )),
         }
-        let phase = vphase[indices[0]];
-        if let Some(&other) = indices.iter().find(|&&v| vphase[v] != phase) {
+    }
+
+    /// Appends the face with vertices `indices` to the tissue as a counter-clockwise cell that
+    /// takes the phase of its first vertex; a clockwise face is turned, with a warning.
+    fn push(
+        &self,
+        tissue: &mut OffTissue,
+        warnings: &mut Vec<OffWarning>,
+        checker: &mut PolygonChecker,
+        v: &Vertices,
+        indices: &[usize],
+    ) -> Result<(), OffError> {
+        let FaceLine { path, line, f, .. } = *self;
+        let start = tissue.x.len();
+        for &i in indices {
+            tissue.x.push(v.x[i]);
+            tissue.y.push(v.y[i]);
+        }
+        let phase = v.phase[indices[0]];
+        if let Some(&other) = indices.iter().find(|&&i| v.phase[i] != phase) {
             warnings.push(OffWarning {
                 line,
                 message: format!(
                     "face {f} mixes phases: its first vertex {} has phase {phase} but vertex {other} has phase {}; \
                      the cell takes phase {phase}",
-                    indices[0], vphase[other]
+                    indices[0], v.phase[other]
                 ),
             });
         }
         let area = match checker.check(&tissue.x[start..], &tissue.y[start..]) {
             Ok(area) => area,
-            Err(defect) => return Err(face_error(path, line, f, &indices, &vx, &vy, defect)),
+            Err(defect) => return Err(face_error(path, line, f, indices, &v.x, &v.y, defect)),
         };
         if area < 0.0 {
             tissue.x[start + 1..].reverse();
@@ -728,22 +717,8 @@ fn parse_faces(
         }
         tissue.offsets.push(tissue.x.len());
         tissue.phase.push(phase);
-        face_lines.push(line);
+        Ok(())
     }
-
-    if let Some((line, content)) = records.next_record() {
-        let tok = content.split_whitespace().next().unwrap_or_default();
-        return Err(OffError::new(
-            path,
-            line,
-            format!("unexpected `{tok}` after the last face"),
-        )
-        .with_help(format!(
-            "the header declares nf = {nf} faces; remove the extra lines or correct the face count"
-        )));
-    }
-
-    Ok((tissue, warnings, face_lines))
 }
 
 /// The first pair of cells (p < q, by q then p) of which one's centroid lies inside the
