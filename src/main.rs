@@ -992,7 +992,7 @@ fn cmd_sweep(args: SweepArgs) -> i32 {
 /// `polymorph sweep`: plans (or, with --resume, reads) the sweep, then runs it here or writes
 /// its SLURM script.
 fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
-    use polymorph::sweep::{Error, local, plan, slurm, spec, task};
+    use polymorph::sweep::{Error, folder, local, plan, slurm, spec, task};
     let usage = |m: String| Error::new(exit::USAGE, m);
     if let Some(t) = args.threads_per_run
         && !(1..=plan::MAX_THREADS_PER_RUN).contains(&t)
@@ -1065,7 +1065,7 @@ fn sweep(args: SweepArgs) -> Result<i32, polymorph::sweep::Error> {
                 let abs = std::path::absolute(&dir).unwrap_or(dir.clone());
                 slurm::plain_path(&abs, "the sweep folder")?;
             }
-            plan::prepare_folder(&dir, args.force)?;
+            folder::prepare(&dir, args.force)?;
             m.write(&dir)?;
             (dir, m)
         }

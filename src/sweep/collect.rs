@@ -4,7 +4,7 @@
 //! run has a row, in id order; what a run has not written yet is left empty, which pandas and R
 //! read as missing. No wall times: the table of a sweep is the same wherever it ran.
 
-use super::Error;
+use super::error::Error;
 use super::plan::{Manifest, run_dir, run_name};
 use super::task::{State, Status, state};
 use crate::exit;

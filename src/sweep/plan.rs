@@ -6,8 +6,8 @@
 //! and the replicates innermost: with `--vary a=1,2 --vary b=3,4 --replicates 2`, run 0 is
 //! (a=1, b=3, replicate 0), run 1 (a=1, b=3, replicate 1), run 2 (a=1, b=4, replicate 0), ...
 
-use super::Error;
-use super::spec::Vary;
+use super::error::Error;
+use super::spec::{MAX_RUNS, Vary};
 use crate::exit;
 use crate::hash::fnv1a64;
 use crate::ir::model::ModelIr;
@@ -96,10 +96,6 @@ pub fn run_dir(dir: &Path, id: usize) -> PathBuf {
 pub fn run_name(id: usize) -> String {
     format!("run_{id:04}")
 }
-
-/// The most runs one sweep plans: far beyond what a cluster's job array takes, and a typo in a
-/// COUNT rather than a plan.
-pub const MAX_RUNS: usize = 1_000_000;
 
 /// The most threads one run of a sweep asks for: more than any machine's cores, and a typo
 /// (or a damaged `sweep.json`) rather than a plan.
@@ -508,85 +504,6 @@ pub fn check_points(m: &Manifest) -> Result<(), Error> {
     Ok(())
 }
 
-/// Names a sweep writes into its folder (besides the run folders).
-fn is_sweep_file(name: &str) -> bool {
-    matches!(
-        name,
-        MANIFEST
-            | TABLE
-            | super::slurm::SCRIPT
-            | super::collect::TABLE
-            | super::collect::FRAMES_TABLE
-    ) || name.ends_with(".tmp")
-}
-
-fn is_run_folder(name: &str) -> bool {
-    name.strip_prefix("run_")
-        .is_some_and(|d| d.len() >= 4 && d.bytes().all(|b| b.is_ascii_digit()))
-}
-
-/// Makes `dir` ready for a new sweep. A folder that holds anything is refused unless `force`,
-/// which deletes what a sweep wrote there (its files, logs, and the run folders' run files)
-/// and nothing else.
-pub fn prepare_folder(dir: &Path, force: bool) -> Result<(), Error> {
-    let io = |p: &Path, e: std::io::Error| {
-        Error::new(
-            exit::IO,
-            format!("cannot use the sweep folder {}: {e}", p.display()),
-        )
-    };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    let entries: Vec<std::fs::DirEntry> = std::fs::read_dir(dir)
-        .map_err(|e| io(dir, e))?
-        .collect::<Result<_, _>>()
-        .map_err(|e| io(dir, e))?;
-    if entries.is_empty() {
-        return Ok(());
-    }
-    let shown = dir.display();
-    if !force {
-        return Err(if dir.join(MANIFEST).exists() {
-            Error::new(exit::IO, format!("the sweep folder {shown} holds a sweep already")).help(format!(
-                "`polymorph sweep --resume {shown}` continues it, --force starts over (deleting its runs), -o chooses another folder"
-            ))
-        } else {
-            Error::new(exit::IO, format!("the sweep folder {shown} is not empty")).help(
-                "choose another folder with -o, or add --force (which deletes only what a sweep wrote there)",
-            )
-        });
-    }
-    for e in entries {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let path = e.path();
-        if is_sweep_file(&name) && path.is_file() {
-            std::fs::remove_file(&path).map_err(|e| io(&path, e))?;
-        } else if name == LOGS && path.is_dir() {
-            clear(&path, |n| n.starts_with("run_") && n.ends_with(".log"))
-                .map_err(|e| io(&path, e))?;
-        } else if is_run_folder(&name) && path.is_dir() {
-            clear(&path, |n| {
-                crate::sim::output::is_ours(n) || n == super::task::STATUS || n == super::task::LOCK
-            })
-            .map_err(|e| io(&path, e))?;
-        }
-    }
-    Ok(())
-}
-
-/// Deletes the files of `dir` that `ours` names, and `dir` itself if that empties it.
-fn clear(dir: &Path, ours: impl Fn(&str) -> bool) -> std::io::Result<()> {
-    for e in std::fs::read_dir(dir)? {
-        let e = e?;
-        if e.file_type()?.is_file() && ours(&e.file_name().to_string_lossy()) {
-            std::fs::remove_file(e.path())?;
-        }
-    }
-    if std::fs::read_dir(dir)?.next().is_none() {
-        std::fs::remove_dir(dir)?;
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -602,13 +519,5 @@ mod tests {
         assert_ne!(run_seed(1, 0), run_seed(2, 0));
         // The documented rule, pinned: a change would change every published sweep.
         assert_eq!(run_seed(0, 0), 0xe220a8397b1dcdaf >> 11);
-    }
-
-    #[test]
-    fn run_folders_are_recognised() {
-        assert!(is_run_folder("run_0000"));
-        assert!(is_run_folder("run_12345"));
-        assert!(!is_run_folder("run_12"));
-        assert!(!is_run_folder("run_00a0"));
     }
 }

@@ -2,7 +2,7 @@
 //! `polymorph sweep-task DIR $SLURM_ARRAY_TASK_ID`, so a task that SLURM requeues or that is
 //! submitted again skips its finished run and resumes a stopped one.
 
-use super::Error;
+use super::error::Error;
 use super::plan::{LOGS, Manifest};
 use crate::exit;
 use std::path::Path;

@@ -6,7 +6,9 @@
 //! points; computed range values are rounded to 12 significant digits, so `0:1:11` gives 0.3
 //! and not 0.30000000000000004.
 
-use super::plan::MAX_RUNS;
+/// The most runs one sweep plans: far beyond what a cluster's job array takes, and a typo in a
+/// COUNT rather than a plan.
+pub const MAX_RUNS: usize = 1_000_000;
 
 /// One `--vary`: the param and its values, in order.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -3,7 +3,7 @@
 //! starts afresh. While it runs it holds an exclusive lock on `run_NNNN/.lock`, so that two
 //! tasks never write one folder, and it records its state in `run_NNNN/task.json`.
 
-use super::Error;
+use super::error::Error;
 use super::plan::{Manifest, run_dir, run_name};
 use crate::exit;
 use crate::sim::output::write_atomically;
