@@ -640,19 +640,23 @@ fn execute(request: &polymorph::sim::run::Request, how: &Execution) -> i32 {
             Ok(f) => (f, r.frame + 1),
             Err(e) => {
                 eprintln!("error: cannot resume: {e}");
-                return match e {
-                    polymorph::sim::output::FolderError::Io { source, .. }
-                        if source.kind() == std::io::ErrorKind::InvalidData =>
-                    {
-                        eprintln!(
-                            "  help: the folder's files do not match its checkpoint.bin; start the run again with `polymorph run {} -o {} --force`",
-                            request.model_path.display(),
-                            dir.display()
-                        );
-                        exit::INVALID
+                use polymorph::sim::output::FolderError;
+                let mismatch = match &e {
+                    FolderError::ShortSummary { .. } => true,
+                    FolderError::Io { source, .. } => {
+                        source.kind() == std::io::ErrorKind::InvalidData
                     }
-                    _ => exit::IO,
+                    _ => false,
                 };
+                if !mismatch {
+                    return exit::IO;
+                }
+                eprintln!(
+                    "  help: the folder's files do not match its checkpoint.bin; start the run again with `polymorph run {} -o {} --force`",
+                    request.model_path.display(),
+                    dir.display()
+                );
+                return exit::INVALID;
             }
         }
     } else {

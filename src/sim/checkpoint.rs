@@ -6,6 +6,7 @@
 //! every byte before it. Nothing is restored until the checksum and every value pass.
 
 use super::engine::{Counters, Engine};
+use super::error::RestoreError;
 use crate::hash::fnv1a64_bits;
 use crate::mechanics::Tissue;
 use std::io::{self, Read, Write};
@@ -22,23 +23,169 @@ pub enum ReadError {
     Io(#[from] io::Error),
     /// Not a checkpoint, or one of another format version.
     #[error("is not a checkpoint this PolyMorph reads ({0})")]
-    Format(String),
+    Format(FormatError),
     /// The checksum does not match: changed or cut short after it was written.
     #[error("is damaged ({0})")]
-    Damaged(String),
+    Damaged(Damage),
     /// Written by a run of another model or seed.
     #[error("belongs to another run ({0})")]
-    Foreign(String),
+    Foreign(Foreign),
     /// Intact, but holds values that this run cannot reach.
     #[error("holds a state this run cannot have ({0})")]
-    Invalid(String),
+    Invalid(#[from] Invalid),
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FormatError {
+    #[error("not a PolyMorph checkpoint")]
+    NotACheckpoint,
+    /// The two version digits after the magic's stem.
+    #[error(
+        "format {}, this PolyMorph reads format {}",
+        String::from_utf8_lossy(found),
+        String::from_utf8_lossy(&MAGIC[6..8])
+    )]
+    Version { found: [u8; 2] },
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Damage {
+    #[error("it ends early")]
+    EndsEarly,
+    #[error("checksum {stored:016x} stored, {computed:016x} computed from its content")]
+    Checksum { stored: u64, computed: u64 },
+}
+
+/// What the checkpoint's run has that this run has not: `found` is the checkpoint's, `run`
+/// this run's.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Foreign {
+    #[error("it is of model `{found}`, not `{run}`")]
+    Model { found: String, run: String },
+    #[error("its model text has hash {found}, this run's has {run}")]
+    Hash { found: String, run: String },
+    #[error("seed {found}, this run's is {run}")]
+    Seed { found: u64, run: u64 },
+}
+
+/// A stored array of numbers that must be finite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Values {
+    VertexX,
+    VertexY,
+    VelocityX,
+    VelocityY,
+    RestLength,
+    TargetArea,
+    BirthTime,
+    Param,
+    Species(usize),
+}
+
+impl std::fmt::Display for Values {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Values::VertexX => "the x of vertex",
+            Values::VertexY => "the y of vertex",
+            Values::VelocityX => "the x velocity of vertex",
+            Values::VelocityY => "the y velocity of vertex",
+            Values::RestLength => "the rest length of vertex",
+            Values::TargetArea => "the target area of cell",
+            Values::BirthTime => "the birth time of cell",
+            Values::Param => "param",
+            Values::Species(s) => return write!(f, "species {s} at node"),
+        })
+    }
+}
+
+/// A stored array of small whole numbers (flags, phases, cell types).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flags {
+    Fired,
+    Phase,
+    CellType,
+    Rigid,
+}
+
+impl std::fmt::Display for Flags {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Flags::Fired => "the fired flag of event",
+            Flags::Phase => "the phase of cell",
+            Flags::CellType => "the type of cell",
+            Flags::Rigid => "the rigid flag of cell",
+        })
+    }
+}
+
+/// A value of an intact checkpoint that this run cannot reach.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Invalid {
+    #[error("it ends early")]
+    EndsEarly,
+    #[error("a length of {0} beyond the file")]
+    Length(u64),
+    #[error("a name is not UTF-8")]
+    NotUtf8,
+    #[error("frame {frame}, the run has {frames} frames")]
+    Frame { frame: u64, frames: u64 },
+    #[error("step {step} at frame {frame}, the run has {steps} steps, a frame every {every}")]
+    Step {
+        step: u64,
+        frame: u64,
+        steps: u64,
+        every: u64,
+    },
+    /// `expected` is step * dt.
+    #[error("time {time} at step {step}, with dt = {dt} it is {expected}")]
+    Time {
+        time: f64,
+        step: u64,
+        dt: f64,
+        expected: f64,
+    },
+    /// The stored counts.
+    #[error("params or events differ from the model")]
+    ParamsOrEvents { params: usize, events: usize },
+    /// The stored count.
+    #[error("per-cell columns differ from the model")]
+    Columns(usize),
+    #[error("the counters")]
+    Counters,
+    #[error("bytes after the counters")]
+    TrailingBytes,
+    #[error("{what} {index} is {value}, not below {limit}")]
+    NotBelow {
+        what: Flags,
+        index: usize,
+        value: u64,
+        limit: u64,
+    },
+    #[error("inconsistent tissue arrays")]
+    TissueArrays,
+    #[error("repeated birth ids, or one not below the next")]
+    BirthIds,
+    #[error("{what} {index} is {value}")]
+    NotFinite {
+        what: Values,
+        index: usize,
+        value: f64,
+    },
+    /// A vertex a whole domain width or height outside; `from .. to` is the domain's extent
+    /// along `axis`.
+    #[error("vertex {vertex} at {axis} = {value} is far outside the domain ({from} .. {to})")]
+    FarOutside {
+        vertex: usize,
+        axis: char,
+        value: f64,
+        from: f64,
+        to: f64,
+    },
+    #[error("{0}")]
+    Restore(#[from] RestoreError),
 }
 
 type Result<T> = std::result::Result<T, ReadError>;
-
-fn invalid(what: impl Into<String>) -> ReadError {
-    ReadError::Invalid(what.into())
-}
 
 #[derive(Default)]
 struct Enc(Vec<u8>);
@@ -75,10 +222,7 @@ struct Dec<'a> {
 
 impl Dec<'_> {
     fn u64(&mut self) -> Result<u64> {
-        let s = self
-            .b
-            .get(self.at..self.at + 8)
-            .ok_or_else(|| invalid("it ends early"))?;
+        let s = self.b.get(self.at..self.at + 8).ok_or(Invalid::EndsEarly)?;
         self.at += 8;
         Ok(u64::from_le_bytes(s.try_into().expect("8 bytes")))
     }
@@ -90,7 +234,7 @@ impl Dec<'_> {
         let n = self.u64()?;
         match usize::try_from(n).ok().and_then(|n| n.checked_mul(size)) {
             Some(bytes) if bytes <= self.b.len() - self.at => Ok(n as usize),
-            _ => Err(invalid(format!("a length of {n} beyond the file"))),
+            _ => Err(Invalid::Length(n).into()),
         }
     }
     fn f64s(&mut self) -> Result<Vec<f64>> {
@@ -105,7 +249,7 @@ impl Dec<'_> {
         let n = self.len(1)?;
         let s = &self.b[self.at..self.at + n];
         self.at += n;
-        String::from_utf8(s.to_vec()).map_err(|_| invalid("a name is not UTF-8"))
+        String::from_utf8(s.to_vec()).map_err(|_| Invalid::NotUtf8.into())
     }
 }
 
@@ -139,12 +283,15 @@ fn encode_tissue(e: &mut Enc, t: &Tissue) {
 }
 
 /// Values that must be below `limit` (flags, phases, cell types), checked before narrowing.
-fn below(v: Vec<u64>, limit: u64, what: &str) -> Result<Vec<u64>> {
+fn below(v: Vec<u64>, limit: u64, what: Flags) -> Result<Vec<u64>> {
     match v.iter().position(|&x| x >= limit) {
-        Some(i) => Err(invalid(format!(
-            "{what} {i} is {}, not below {limit}",
-            v[i]
-        ))),
+        Some(index) => Err(Invalid::NotBelow {
+            what,
+            index,
+            value: v[index],
+            limit,
+        }
+        .into()),
         None => Ok(v),
     }
 }
@@ -159,15 +306,15 @@ fn decode_tissue(d: &mut Dec, cell_types: u64) -> Result<Tissue> {
     t.target_area = d.f64s()?;
     t.birth_time = d.f64s()?;
     t.offsets = d.u64s()?.into_iter().map(|o| o as usize).collect();
-    t.phase = below(d.u64s()?, 2, "the phase of cell")?
+    t.phase = below(d.u64s()?, 2, Flags::Phase)?
         .into_iter()
         .map(|o| o as u8)
         .collect();
-    t.cell_type = below(d.u64s()?, cell_types, "the type of cell")?
+    t.cell_type = below(d.u64s()?, cell_types, Flags::CellType)?
         .into_iter()
         .map(|o| o as u32)
         .collect();
-    t.rigid = below(d.u64s()?, 2, "the rigid flag of cell")?
+    t.rigid = below(d.u64s()?, 2, Flags::Rigid)?
         .into_iter()
         .map(|o| o != 0)
         .collect();
@@ -196,13 +343,13 @@ fn decode_tissue(d: &mut Dec, cell_types: u64) -> Result<Tissue> {
         || !vert_ok
         || t.offsets.windows(2).any(|w| w[0] > w[1])
     {
-        return Err(invalid("inconsistent tissue arrays"));
+        return Err(Invalid::TissueArrays.into());
     }
     // Random streams are keyed by birth id: ids must be unique and below the next one.
     let mut ids = t.birth_id.clone();
     ids.sort_unstable();
     if ids.windows(2).any(|w| w[0] == w[1]) || ids.last().is_some_and(|&i| i >= t.next_birth_id) {
-        return Err(invalid("repeated birth ids, or one not below the next"));
+        return Err(Invalid::BirthIds.into());
     }
     Ok(t)
 }
@@ -210,38 +357,41 @@ fn decode_tissue(d: &mut Dec, cell_types: u64) -> Result<Tissue> {
 /// Finite values throughout, and vertices near the domain (walls are soft, so a vertex may
 /// be a little outside; one a whole domain width away cannot come from a run).
 fn check_values(engine: &Engine, t: &Tissue, params: &[f64], fields: &[Vec<f64>]) -> Result<()> {
-    let finite = |a: &[f64], what: &str| match a.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(invalid(format!("{what} {i} is {}", a[i]))),
+    let finite = |a: &[f64], what: Values| match a.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Invalid::NotFinite {
+            what,
+            index,
+            value: a[index],
+        }),
         None => Ok(()),
     };
     for (a, what) in [
-        (&t.x, "the x of vertex"),
-        (&t.y, "the y of vertex"),
-        (&t.vx, "the x velocity of vertex"),
-        (&t.vy, "the y velocity of vertex"),
-        (&t.rest, "the rest length of vertex"),
-        (&t.target_area, "the target area of cell"),
-        (&t.birth_time, "the birth time of cell"),
+        (&t.x, Values::VertexX),
+        (&t.y, Values::VertexY),
+        (&t.vx, Values::VelocityX),
+        (&t.vy, Values::VelocityY),
+        (&t.rest, Values::RestLength),
+        (&t.target_area, Values::TargetArea),
+        (&t.birth_time, Values::BirthTime),
     ] {
         finite(a, what)?;
     }
-    finite(params, "param")?;
+    finite(params, Values::Param)?;
     for (s, f) in fields.iter().enumerate() {
-        finite(f, &format!("species {s} at node"))?;
+        finite(f, Values::Species(s))?;
     }
     let d = &engine.ir.domain;
     let (w, h) = (d.x1 - d.x0, d.y1 - d.y0);
-    for (a, lo, hi, axis) in [
-        (&t.x, d.x0 - w, d.x1 + w, "x"),
-        (&t.y, d.y0 - h, d.y1 + h, "y"),
-    ] {
-        if let Some(i) = a.iter().position(|&v| v < lo || v > hi) {
-            return Err(invalid(format!(
-                "vertex {i} at {axis} = {} is far outside the domain ({} .. {})",
-                a[i],
-                if axis == "x" { d.x0 } else { d.y0 },
-                if axis == "x" { d.x1 } else { d.y1 },
-            )));
+    for (a, from, to, axis, margin) in [(&t.x, d.x0, d.x1, 'x', w), (&t.y, d.y0, d.y1, 'y', h)] {
+        if let Some(vertex) = a.iter().position(|&v| v < from - margin || v > to + margin) {
+            return Err(Invalid::FarOutside {
+                vertex,
+                axis,
+                value: a[vertex],
+                from,
+                to,
+            }
+            .into());
         }
     }
     Ok(())
@@ -284,14 +434,12 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
     let mut b = Vec::new();
     std::fs::File::open(path)?.read_to_end(&mut b)?;
     if b.len() < 8 || &b[..6] != MAGIC_STEM {
-        return Err(ReadError::Format("not a PolyMorph checkpoint".into()));
+        return Err(ReadError::Format(FormatError::NotACheckpoint));
     }
     if &b[..8] != MAGIC {
-        return Err(ReadError::Format(format!(
-            "format {}, this PolyMorph reads format {}",
-            String::from_utf8_lossy(&b[6..8]),
-            String::from_utf8_lossy(&MAGIC[6..8])
-        )));
+        return Err(ReadError::Format(FormatError::Version {
+            found: [b[6], b[7]],
+        }));
     }
     // The checksum first: nothing from a damaged file is decoded.
     let body = b.len() - 8;
@@ -300,12 +448,10 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
             u64::from_le_bytes(s.try_into().expect("8 bytes")),
             fnv1a64_bits(&b[..body]),
         ),
-        _ => return Err(ReadError::Damaged("it ends early".into())),
+        _ => return Err(ReadError::Damaged(Damage::EndsEarly)),
     };
     if stored != computed {
-        return Err(ReadError::Damaged(format!(
-            "checksum {stored:016x} stored, {computed:016x} computed from its content"
-        )));
+        return Err(ReadError::Damaged(Damage::Checksum { stored, computed }));
     }
     let mut d = Dec {
         b: &b[..body],
@@ -313,23 +459,24 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
     };
     let name = d.str()?;
     if name != engine.ir.name {
-        return Err(ReadError::Foreign(format!(
-            "it is of model `{name}`, not `{}`",
-            engine.ir.name
-        )));
+        return Err(ReadError::Foreign(Foreign::Model {
+            found: name,
+            run: engine.ir.name.clone(),
+        }));
     }
     let hash = d.str()?;
     if hash != model_hash {
-        return Err(ReadError::Foreign(format!(
-            "its model text has hash {hash}, this run's has {model_hash}"
-        )));
+        return Err(ReadError::Foreign(Foreign::Hash {
+            found: hash,
+            run: model_hash.to_string(),
+        }));
     }
     let seed = d.u64()?;
     if seed != engine.streams.seed {
-        return Err(ReadError::Foreign(format!(
-            "seed {seed}, this run's is {}",
-            engine.streams.seed
-        )));
+        return Err(ReadError::Foreign(Foreign::Seed {
+            found: seed,
+            run: engine.streams.seed,
+        }));
     }
     let step = d.u64()?;
     let time = d.f64()?;
@@ -337,46 +484,55 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
     // Checkpoints are written at frames only: step = frame * every, time = step * dt.
     let t = &engine.ir.time;
     if frame > t.frames {
-        return Err(invalid(format!(
-            "frame {frame}, the run has {} frames",
-            t.frames
-        )));
+        return Err(Invalid::Frame {
+            frame,
+            frames: t.frames,
+        }
+        .into());
     }
     if step > t.steps || frame.checked_mul(t.every) != Some(step) {
-        return Err(invalid(format!(
-            "step {step} at frame {frame}, the run has {} steps, a frame every {}",
-            t.steps, t.every
-        )));
+        return Err(Invalid::Step {
+            step,
+            frame,
+            steps: t.steps,
+            every: t.every,
+        }
+        .into());
     }
     if time.to_bits() != (step as f64 * t.dt).to_bits() {
-        return Err(invalid(format!(
-            "time {time} at step {step}, with dt = {} it is {}",
-            t.dt,
-            step as f64 * t.dt
-        )));
+        return Err(Invalid::Time {
+            time,
+            step,
+            dt: t.dt,
+            expected: step as f64 * t.dt,
+        }
+        .into());
     }
     let params = d.f64s()?;
-    let fired: Vec<bool> = below(d.u64s()?, 2, "the fired flag of event")?
+    let fired: Vec<bool> = below(d.u64s()?, 2, Flags::Fired)?
         .into_iter()
         .map(|f| f != 0)
         .collect();
     if params.len() != engine.params.len() || fired.len() != engine.fired.len() {
-        return Err(invalid("params or events differ from the model"));
+        return Err(Invalid::ParamsOrEvents {
+            params: params.len(),
+            events: fired.len(),
+        }
+        .into());
     }
     let tissue = decode_tissue(&mut d, engine.ir.cell_types.len() as u64)?;
     if tissue.columns.len() != engine.tissue.columns.len() {
-        return Err(invalid("per-cell columns differ from the model"));
+        return Err(Invalid::Columns(tissue.columns.len()).into());
     }
     let nf = d.len(8)?;
     let fields = (0..nf).map(|_| d.f64s()).collect::<Result<Vec<_>>>()?;
-    let counters: Counters =
-        serde_json::from_str(&d.str()?).map_err(|_| invalid("the counters"))?;
+    let counters: Counters = serde_json::from_str(&d.str()?).map_err(|_| Invalid::Counters)?;
     if d.at != body {
-        return Err(invalid("bytes after the counters"));
+        return Err(Invalid::TrailingBytes.into());
     }
     check_values(engine, &tissue, &params, &fields)?;
     engine
         .restore(step, time, params, fired, tissue, fields, counters)
-        .map_err(invalid)?;
+        .map_err(Invalid::from)?;
     Ok(Resumed { frame })
 }

@@ -2,8 +2,9 @@
 //! that order, each only if the plan enables it.
 
 use super::cells::Layout;
+use super::error::{Failure, GridNode, RestoreError, Stage, StageError, VertexQuantity};
 use super::exec::{KernelRef, Kernels};
-use super::grid::{GridState, StageError};
+use super::grid::GridState;
 use super::plan::Plan;
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{
@@ -17,6 +18,8 @@ use crate::mechanics::random::Streams;
 use crate::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
+
+pub use super::error::{NumericalFailure, SetupError};
 
 /// How many times each stage ran: the plan's proof that an effect that is off costs nothing.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -60,35 +63,6 @@ impl StageTimers {
     }
 }
 
-/// A value that is not a finite number: the run stops.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NumericalFailure {
-    pub quantity: String,
-    /// The offending value (`None` when the failure is not one value, e.g. a stability limit).
-    pub value: Option<f64>,
-    pub step: u64,
-    pub time: f64,
-    pub place: String,
-}
-
-impl std::fmt::Display for NumericalFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.value {
-            Some(v) => write!(f, "{} is {}", self.quantity, readable(v))?,
-            None => write!(f, "{}", self.quantity)?,
-        }
-        write!(
-            f,
-            " at step {} (t = {}) {}",
-            self.step,
-            tidy(self.time),
-            self.place
-        )
-    }
-}
-
-impl std::error::Error for NumericalFailure {}
-
 /// An edge this many times lmax after a step is a blow-up (see `check_tissue`).
 const BLOWN_UP_EDGE: f64 = 100.0;
 
@@ -118,19 +92,6 @@ fn longest_edge(t: &Tissue) -> Option<(f64, usize, usize)> {
                 a
             }
         })
-}
-
-/// Why an engine could not be made.
-#[derive(Debug, thiserror::Error)]
-pub enum SetupError {
-    #[error("cannot read the tissue file {path}: {message}")]
-    Tissue { path: String, message: String },
-    #[error(transparent)]
-    Jit(#[from] crate::jit::codegen::JitError),
-    #[error("{0}")]
-    Unsupported(String),
-    #[error("numerical failure at the start: {0}")]
-    Numerical(NumericalFailure),
 }
 
 /// Everything a run is, at one instant.
@@ -163,9 +124,9 @@ fn initial_tissue(ir: &ModelIr) -> Result<Tissue, SetupError> {
     Ok(match &ir.tissue {
         TissueDef::None => Tissue::new(),
         TissueDef::Load { path, .. } => {
-            let (off, _) = crate::io::off::read_off(path).map_err(|e| SetupError::Tissue {
-                path: path.display().to_string(),
-                message: e.to_string(),
+            let (off, _) = crate::io::off::read_off(path).map_err(|source| SetupError::Tissue {
+                path: path.clone(),
+                source,
             })?;
             Tissue::from_off(&off)
         }
@@ -229,8 +190,7 @@ impl Engine {
             e.cell_rules(true);
         }
         if e.plan.grid {
-            let mut g =
-                GridState::new(&e.ir, &e.plan, &e.kernels).map_err(SetupError::Unsupported)?;
+            let mut g = GridState::new(&e.ir, &e.plan, &e.kernels)?;
             e.scatter_into(&mut g).map_err(SetupError::Numerical)?;
             g.initial(&e.kernels, &e.params);
             g.boundaries(&e.ir, &e.kernels, &e.params, 0.0, true);
@@ -281,9 +241,12 @@ impl Engine {
         tissue: Tissue,
         fields: Vec<Vec<f64>>,
         counters: Counters,
-    ) -> Result<(), String> {
+    ) -> Result<(), RestoreError> {
         if fields.len() != self.fields().len() {
-            return Err("species fields differ from the model".into());
+            return Err(RestoreError::SpeciesCount {
+                stored: fields.len(),
+                model: self.fields().len(),
+            });
         }
         self.step = step;
         self.time = time;
@@ -295,7 +258,11 @@ impl Engine {
             for (s, f) in fields.into_iter().enumerate() {
                 let c = g.chem.concentration_mut(s);
                 if c.len() != f.len() {
-                    return Err("a species field has another size than the grid".into());
+                    return Err(RestoreError::FieldSize {
+                        species: s,
+                        stored: f.len(),
+                        nodes: c.len(),
+                    });
                 }
                 c.copy_from_slice(&f);
             }
@@ -305,7 +272,7 @@ impl Engine {
             let r = self.scatter_into(&mut g);
             g.boundaries(&self.ir, &self.kernels, &self.params, self.time, true);
             self.grid = Some(g);
-            r.map_err(|e| e.to_string())?;
+            r.map_err(RestoreError::Scatter)?;
         }
         Ok(())
     }
@@ -331,14 +298,17 @@ impl Engine {
         Ok(())
     }
 
-    fn failure(&self, quantity: &str, message: String) -> NumericalFailure {
+    /// `failure` at the present step and time.
+    fn failed(&self, failure: Failure) -> NumericalFailure {
         NumericalFailure {
-            quantity: format!("{quantity} failed: {message};"),
-            value: None,
+            failure,
             step: self.step,
             time: self.time,
-            place: String::new(),
         }
+    }
+
+    fn stage_failed(&self, stage: Stage, error: StageError) -> NumericalFailure {
+        self.failed(Failure::Stage { stage, error })
     }
 
     /// Scatter (and the velocity field) for the present tissue.
@@ -355,7 +325,7 @@ impl Engine {
             &value,
             self.plan.velocity,
         )
-        .map_err(|m| self.failure("the scatter", m))?;
+        .map_err(|e| self.stage_failed(Stage::Scatter, e.into()))?;
         self.counters.scatter += 1;
         self.counters.velocity += self.plan.velocity as u64;
         self.timers.scatter += clock.elapsed();
@@ -371,7 +341,7 @@ impl Engine {
         let mut g = self.grid.take().expect("a grid");
         let r = g.gather(&self.plan, &self.layout, &mut self.tissue);
         self.grid = Some(g);
-        r.map_err(|m| self.failure("the gather", m))?;
+        r.map_err(|e| self.stage_failed(Stage::Gather, e.into()))?;
         self.counters.gather += 1;
         self.timers.gather += clock.elapsed();
         Ok(())
@@ -383,16 +353,13 @@ impl Engine {
         for (name, col) in &self.layout.rule {
             if let Some(p) = t.columns[*col].iter().position(|v| !v.is_finite()) {
                 let (cx, cy) = t.centroid(p);
-                return Err(NumericalFailure {
-                    quantity: format!("the rule value `{name}`"),
-                    value: Some(t.columns[*col][p]),
-                    step: self.step,
-                    time: self.time,
-                    place: format!(
-                        "in cell {p} (birth id {}, centroid ({cx:.4}, {cy:.4}))",
-                        t.birth_id[p]
-                    ),
-                });
+                return Err(self.failed(Failure::Rule {
+                    rule: name.clone(),
+                    cell: p,
+                    birth_id: t.birth_id[p],
+                    centroid: (cx, cy),
+                    value: t.columns[*col][p],
+                }));
             }
         }
         Ok(())
@@ -456,17 +423,16 @@ impl Engine {
                     .chemistry(&self.ir, &self.kernels, &self.params, self.time, self.step)
                     .map_err(|e| match e {
                         StageError::NonFinite {
-                            quantity,
+                            species,
+                            node,
                             value,
-                            place,
-                        } => NumericalFailure {
-                            quantity,
-                            value: Some(value),
-                            step: self.step,
-                            time: self.time,
-                            place,
-                        },
-                        StageError::Other(m) => self.failure("the chemistry", m),
+                        } => self.failed(Failure::Species {
+                            species,
+                            name: self.ir.species[species].name.clone(),
+                            node,
+                            value,
+                        }),
+                        e => self.stage_failed(Stage::Chemistry, e),
                     })?;
                 self.counters.chemistry += ran as u64;
                 self.timers.chemistry += clock.elapsed();
@@ -515,21 +481,23 @@ impl Engine {
                 )
             })
             .last();
-            let name = &self.ir.species[species].name;
-            return Err(NumericalFailure {
-                quantity: match side {
-                    Some((side, _)) => format!(
-                        "the boundary value of species `{name}` on its {} side (`boundary {} = dirichlet(...)`)",
-                        side.name(),
-                        side.name()
-                    ),
-                    None => format!("the initial value of species `{name}`"),
+            let name = self.ir.species[species].name.clone();
+            let node = GridNode { i, j, x, y };
+            return Err(self.failed(match side {
+                Some((side, _)) => Failure::Boundary {
+                    species,
+                    name,
+                    side,
+                    node,
+                    value,
                 },
-                value: Some(value),
-                step: self.step,
-                time: self.time,
-                place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
-            });
+                None => Failure::Initial {
+                    species,
+                    name,
+                    node,
+                    value,
+                },
+            }));
         }
         Ok(())
     }
@@ -537,25 +505,21 @@ impl Engine {
     fn check_tissue(&self) -> Result<(), NumericalFailure> {
         let t = &self.tissue;
         let bad = |a: &[f64]| a.iter().position(|v| !v.is_finite());
-        for (name, a) in [
-            ("vertex x", &t.x),
-            ("vertex y", &t.y),
-            ("vertex velocity x", &t.vx),
-            ("vertex velocity y", &t.vy),
+        for (quantity, a) in [
+            (VertexQuantity::X, &t.x),
+            (VertexQuantity::Y, &t.y),
+            (VertexQuantity::VelocityX, &t.vx),
+            (VertexQuantity::VelocityY, &t.vy),
         ] {
             if let Some(v) = bad(a) {
                 let p = t.offsets.partition_point(|&o| o <= v) - 1;
-                return Err(NumericalFailure {
-                    quantity: name.into(),
-                    value: Some(a[v]),
-                    step: self.step,
-                    time: self.time,
-                    place: format!(
-                        "at vertex {} of cell {p} (birth id {})",
-                        v - t.offsets[p],
-                        t.birth_id[p]
-                    ),
-                });
+                return Err(self.failed(Failure::Vertex {
+                    quantity,
+                    cell: p,
+                    vertex: v - t.offsets[p],
+                    birth_id: t.birth_id[p],
+                    value: a[v],
+                }));
             }
         }
         // Remeshing keeps every edge below lmax, so after one step an edge far longer means a
@@ -572,14 +536,14 @@ impl Engine {
                     r.start + i + 1
                 },
             );
-            return Err(NumericalFailure {
-                quantity: format!("an edge's length (more than {BLOWN_UP_EDGE} x lmax)"),
+            return Err(self.failed(Failure::Edge {
+                cell: p,
+                vertex: i,
+                birth_id: t.birth_id[p],
                 // Not the squared length, which may overflow.
-                value: Some((t.x[b] - t.x[a]).hypot(t.y[b] - t.y[a])),
-                step: self.step,
-                time: self.time,
-                place: format!("at vertex {i} of cell {p} (birth id {})", t.birth_id[p]),
-            });
+                length: (t.x[b] - t.x[a]).hypot(t.y[b] - t.y[a]),
+                limit: BLOWN_UP_EDGE,
+            }));
         }
         Ok(())
     }
@@ -966,25 +930,5 @@ impl<'a> PairContext<'a> {
         };
         store.call = Some(Box::new(f));
         PairField::Fn(store.call.as_deref().expect("just set"))
-    }
-}
-
-/// A number as Rust prints it, or in exponent form where that would be a long run of digits.
-pub fn readable(v: f64) -> String {
-    if v.is_finite() && v != 0.0 && !(1e-6..1e12).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
-/// A time for people: at most 12 decimals, without the trailing zeros that step * dt leaves.
-pub fn tidy(t: f64) -> String {
-    let s = format!("{t:.12}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" {
-        "0".into()
-    } else {
-        s.to_string()
     }
 }

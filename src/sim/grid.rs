@@ -3,13 +3,14 @@
 //! them. Only what the plan enables is allocated or computed.
 
 use super::cells::Layout;
+use super::error::{GridNode, StageError};
 use super::exec::{KernelRef, Kernels};
 use super::plan::Plan;
 use crate::chemistry::{
     BoundaryCondition, Chemistry, Grid, NodeValues, Reactions, Schemes, SpeciesInputs, StepInputs,
     Velocity,
 };
-use crate::coupling::{Coupling, Exterior, GridGeometry};
+use crate::coupling::{Coupling, CouplingError, Exterior, GridGeometry};
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{Boundary, CellValue, ModelIr, ReactionScheme, Side, VelocityOutside};
 use crate::jit::kernel::{Output, Role, Slot, SlotMut};
@@ -33,18 +34,6 @@ pub struct NodeArrays {
     pub decay: Vec<Option<Vec<f64>>>,
     pub vx: Vec<f64>,
     pub vy: Vec<f64>,
-}
-
-/// Why a grid stage stopped.
-#[derive(Debug)]
-pub enum StageError {
-    /// A value that is not a finite number.
-    NonFinite {
-        quantity: String,
-        value: f64,
-        place: String,
-    },
-    Other(String),
 }
 
 /// Boundary values per species and side (Dirichlet values or Neumann derivatives).
@@ -146,12 +135,12 @@ fn reads(kernels: &Kernels, input: Input) -> bool {
 }
 
 impl GridState {
-    pub fn new(ir: &ModelIr, plan: &Plan, kernels: &Kernels) -> Result<GridState, String> {
+    pub fn new(ir: &ModelIr, plan: &Plan, kernels: &Kernels) -> Result<GridState, CouplingError> {
         let (grid, geom) = geometry(ir);
         let n = grid.nodes();
         let chem = Chemistry::new(grid, Schemes::from_numerics(&ir.numerics), ir.species.len());
         let coupling = if plan.scatter {
-            Some(Coupling::new(geom).map_err(|e| e.to_string())?)
+            Some(Coupling::new(geom)?)
         } else {
             None
         };
@@ -249,39 +238,35 @@ impl GridState {
         tissue: &Tissue,
         cell_value: &dyn Fn(CellAttr) -> Vec<f64>,
         want_velocity: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), CouplingError> {
         let Some(c) = &mut self.coupling else {
             return Ok(());
         };
-        c.scatter(tissue).map_err(|e| e.to_string())?;
+        c.scatter(tissue)?;
         let nodes = &mut self.nodes;
         if let Some(inside) = &mut nodes.inside {
-            c.fill_inside(inside).map_err(|e| e.to_string())?;
+            c.fill_inside(inside)?;
         }
         let n_cells = tissue.cell_count();
         for (k, arr) in nodes.kinetic.iter_mut().enumerate() {
             if let Some(arr) = arr {
                 let per_cell = coefficient_per_cell(ir, layout, tissue, Coef::Kinetic(k), n_cells);
-                c.fill(&per_cell, ir.kinetics[k].outside, arr)
-                    .map_err(|e| e.to_string())?;
+                c.fill(&per_cell, ir.kinetics[k].outside, arr)?;
             }
         }
         for (s, arr) in nodes.diffusivity.iter_mut().enumerate() {
             if let Some(arr) = arr {
                 let per_cell =
                     coefficient_per_cell(ir, layout, tissue, Coef::Diffusivity(s), n_cells);
-                c.fill(&per_cell, ir.species[s].diffusivity.outside, arr)
-                    .map_err(|e| e.to_string())?;
+                c.fill(&per_cell, ir.species[s].diffusivity.outside, arr)?;
             }
         }
         for (a, arr) in &mut nodes.cell {
             let per_cell = cell_value(*a);
-            c.fill(&per_cell, outside_value(*a), arr)
-                .map_err(|e| e.to_string())?;
+            c.fill(&per_cell, outside_value(*a), arr)?;
         }
         if want_velocity {
-            c.velocity(tissue, self.exterior, &mut nodes.vx, &mut nodes.vy)
-                .map_err(|e| e.to_string())?;
+            c.velocity(tissue, self.exterior, &mut nodes.vx, &mut nodes.vy)?;
         }
         Ok(())
     }
@@ -292,7 +277,7 @@ impl GridState {
         plan: &Plan,
         layout: &Layout,
         tissue: &mut Tissue,
-    ) -> Result<(), String> {
+    ) -> Result<(), CouplingError> {
         let Some(c) = &mut self.coupling else {
             return Ok(());
         };
@@ -304,8 +289,7 @@ impl GridState {
             let mut mean = vec![0.0; n];
             let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
             let grad = g.gradient.then_some((&mut gx[..], &mut gy[..]));
-            c.gather(tissue, self.chem.concentration(s), &mut mean, grad)
-                .map_err(|e| e.to_string())?;
+            c.gather(tissue, self.chem.concentration(s), &mut mean, grad)?;
             tissue.columns[layout.conc[s]] = mean;
             if g.gradient {
                 tissue.columns[layout.grad_x[s]] = gx;
@@ -562,17 +546,15 @@ impl GridState {
             *chem_dt,
             &bounds,
         )
-        .map_err(|e| StageError::Other(e.to_string()))?;
+        .map_err(StageError::Unstable)?;
         let reactions = kernels
             .get(Role::Node)
             .map(|k| NodeReactions { k, nodes, params });
         let reactions = reactions.as_ref().map(|r| r as &dyn Reactions);
         let n = *substeps * sub;
-        let failed = |e: crate::chemistry::ChemistryError| StageError::Other(e.to_string());
         if !*sides_vary {
             // The solver imposes the (constant) Dirichlet values at each step's start and end.
-            chem.advance(interval, n, &inputs, reactions)
-                .map_err(failed)?;
+            chem.advance(interval, n, &inputs, reactions)?;
         } else {
             // Each step sees the boundary values at its own start, and the field ends with
             // the values at the interval's end t (what the frame and the gather show).
@@ -585,13 +567,11 @@ impl GridState {
                     eval_sides(sides, side_nodes, ir, kernels, params, tk);
                 }
                 chem.set_time(tk);
-                chem.step(h, &step_inputs(ir, nodes, sides), reactions)
-                    .map_err(failed)?;
+                chem.step(h, &step_inputs(ir, nodes, sides), reactions)?;
             }
             chem.set_time(t0 + n as f64 * h);
             eval_sides(sides, side_nodes, ir, kernels, params, t);
-            chem.impose_dirichlet(&step_inputs(ir, nodes, sides))
-                .map_err(failed)?;
+            chem.impose_dirichlet(&step_inputs(ir, nodes, sides))?;
         }
         if let Err(crate::chemistry::ChemistryError::NonFinite {
             species,
@@ -604,9 +584,9 @@ impl GridState {
         }) = chem.check_finite()
         {
             return Err(StageError::NonFinite {
-                quantity: format!("species `{}`", ir.species[species].name),
+                species,
+                node: GridNode { i, j, x, y },
                 value,
-                place: format!("at grid node ({i}, {j}), x = {x}, y = {y}"),
             });
         }
         Ok(true)

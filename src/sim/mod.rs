@@ -3,8 +3,10 @@
 pub mod cells;
 pub mod checkpoint;
 pub mod engine;
+pub mod error;
 pub mod exec;
 pub mod grid;
+pub mod numbers;
 pub mod output;
 pub mod plan;
 pub mod run;

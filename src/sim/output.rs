@@ -37,20 +37,33 @@ pub fn is_ours(name: &str) -> bool {
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
     #[error(
-        "the output folder {0} is not empty\n  help: add --force to start over (this deletes the earlier run's files), --resume {0} to continue it, or -o to choose another folder"
+        "the output folder {} is not empty\n  help: add --force to start over (this deletes the earlier run's files), --resume {} to continue it, or -o to choose another folder",
+        .0.display(),
+        .0.display()
     )]
-    NotEmpty(String),
+    NotEmpty(PathBuf),
     #[error(
-        "the output folder {0} is a file\n  help: choose a folder with -o (a new one is created)"
+        "the output folder {} is a file\n  help: choose a folder with -o (a new one is created)",
+        .0.display()
     )]
-    IsAFile(String),
-    #[error("cannot use the output folder {path}: {source}")]
-    Io { path: String, source: io::Error },
+    IsAFile(PathBuf),
+    #[error("cannot use the output folder {}: {source}", path.display())]
+    Io { path: PathBuf, source: io::Error },
+    /// The summary being resumed has fewer rows than the checkpoint's frames.
+    #[error(
+        "cannot use the output folder {}: it has fewer rows than the checkpoint's {frames} frames",
+        path.display()
+    )]
+    ShortSummary {
+        path: PathBuf,
+        rows: usize,
+        frames: u64,
+    },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> FolderError + '_ {
     move |source| FolderError::Io {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         source,
     }
 }
@@ -60,7 +73,7 @@ impl RunFolder {
     /// files an earlier run wrote (and nothing else).
     pub fn create(dir: &Path, force: bool) -> Result<RunFolder, FolderError> {
         if dir.is_file() {
-            return Err(FolderError::IsAFile(dir.display().to_string()));
+            return Err(FolderError::IsAFile(dir.to_path_buf()));
         }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let entries: Vec<_> = std::fs::read_dir(dir)
@@ -69,7 +82,7 @@ impl RunFolder {
             .map_err(io_err(dir))?;
         if !entries.is_empty() {
             if !force {
-                return Err(FolderError::NotEmpty(dir.display().to_string()));
+                return Err(FolderError::NotEmpty(dir.to_path_buf()));
             }
             for e in entries {
                 let name = e.file_name().to_string_lossy().into_owned();
@@ -105,15 +118,10 @@ impl RunFolder {
         // The header and frames 0..=frame; checked, since the frame comes from a file.
         let need = usize::try_from(frame).ok().and_then(|f| f.checked_add(2));
         if need.is_none_or(|n| rows.len() < n) {
-            return Err(FolderError::Io {
-                path: dir.join("summary.csv").display().to_string(),
-                source: io::Error::new(
-                    io::ErrorKind::InvalidData,
-                    format!(
-                        "it has fewer rows than the checkpoint's {} frames",
-                        frame.saturating_add(1)
-                    ),
-                ),
+            return Err(FolderError::ShortSummary {
+                path: dir.join("summary.csv"),
+                rows: rows.len(),
+                frames: frame.saturating_add(1),
             });
         }
         f.summary = rows[1..frame as usize + 2]
@@ -354,7 +362,7 @@ fn summary_header(engine: &Engine) -> String {
 fn summary_row(engine: &Engine) -> String {
     let t = &engine.tissue;
     let mut r = vec![
-        super::engine::tidy(engine.time),
+        super::numbers::tidy(engine.time),
         t.cell_count().to_string(),
         t.vertex_count().to_string(),
     ];

@@ -1,7 +1,9 @@
 //! A whole run: frames, checkpoints and the manifest around the engine's steps.
 
 use super::checkpoint;
-use super::engine::{Engine, NumericalFailure};
+use super::engine::Engine;
+use super::error::NumericalFailure;
+use super::numbers::readable;
 use super::output::{RunFolder, write_atomically};
 use std::io;
 use std::path::PathBuf;
@@ -137,32 +139,55 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
 /// The most steps a run may take (as the model's `time` block allows).
 pub const MAX_STEPS: f64 = 1e15;
 
+/// Why `--end` or `--frames` cannot apply to the model's time settings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TimeError {
+    #[error("--end {end}: the end time must be a positive number")]
+    NotPositive { end: f64 },
+    #[error("--end {end} is not a whole number of time steps (dt = {dt})")]
+    NotWholeSteps { end: f64, dt: f64 },
+    #[error(
+        "--end {end} is {} time steps of dt = {dt}, more than the {MAX_STEPS:e} a run may take",
+        readable(*steps)
+    )]
+    TooManySteps { end: f64, steps: f64, dt: f64 },
+    /// No divisor of the step count near steps / frames (a prime count, say): the frame
+    /// spacing `every` would give far more frames than asked for.
+    #[error(
+        "--end {end} is {steps} steps, which cannot be cut into about {asked} whole frames (the nearest is {} frames of {every} steps)",
+        steps / every
+    )]
+    NoFrameSpacing {
+        end: f64,
+        steps: u64,
+        asked: u64,
+        every: u64,
+    },
+    #[error("--frames {frames} does not divide the {steps} steps into whole frames")]
+    FramesDoNotDivide { frames: u64, steps: u64 },
+}
+
 /// Applies `--end` and `--frames` to the model's time settings; the frame spacing must stay a
 /// whole number of steps.
 pub fn apply_time(
     time: &mut crate::ir::model::Time,
     end: Option<f64>,
     frames: Option<u64>,
-) -> Result<(), String> {
+) -> Result<(), TimeError> {
     if let Some(end) = end {
         if !(end.is_finite() && end > 0.0) {
-            return Err(format!(
-                "--end {end}: the end time must be a positive number"
-            ));
+            return Err(TimeError::NotPositive { end });
         }
         let steps = (end / time.dt).round();
         if steps < 1.0 || ((steps * time.dt - end) / end).abs() > 1e-9 {
-            return Err(format!(
-                "--end {end} is not a whole number of time steps (dt = {})",
-                time.dt
-            ));
+            return Err(TimeError::NotWholeSteps { end, dt: time.dt });
         }
         if steps > MAX_STEPS {
-            return Err(format!(
-                "--end {end} is {} time steps of dt = {}, more than the {MAX_STEPS:e} a run may take",
-                crate::sim::engine::readable(steps),
-                time.dt
-            ));
+            return Err(TimeError::TooManySteps {
+                end,
+                steps,
+                dt: time.dt,
+            });
         }
         time.steps = steps as u64;
         time.end = end;
@@ -175,11 +200,12 @@ pub fn apply_time(
                 // A step count with no divisor near steps / frames (a prime one, say) would
                 // give a frame every few steps: let the user choose.
                 if time.steps / every > 10 * asked {
-                    return Err(format!(
-                        "--end {end} is {} steps, which cannot be cut into about {asked} whole frames (the nearest is {} frames of {every} steps)",
-                        time.steps,
-                        time.steps / every
-                    ));
+                    return Err(TimeError::NoFrameSpacing {
+                        end,
+                        steps: time.steps,
+                        asked,
+                        every,
+                    });
                 }
                 time.every = every;
             }
@@ -188,10 +214,10 @@ pub fn apply_time(
     }
     if let Some(frames) = frames {
         if frames == 0 || !time.steps.is_multiple_of(frames) {
-            return Err(format!(
-                "--frames {frames} does not divide the {} steps into whole frames",
-                time.steps
-            ));
+            return Err(TimeError::FramesDoNotDivide {
+                frames,
+                steps: time.steps,
+            });
         }
         time.frames = frames;
         time.every = time.steps / frames;
@@ -217,7 +243,9 @@ mod tests {
     #[test]
     fn an_end_beyond_the_step_limit_is_refused() {
         let mut t = time();
-        let e = apply_time(&mut t, Some(1e13), None).unwrap_err();
+        let e = apply_time(&mut t, Some(1e13), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("1e17 time steps") && e.contains("1e15"), "{e}");
         assert_eq!(t, time(), "nothing changed");
     }
@@ -236,12 +264,16 @@ mod tests {
         // 30,010 steps (2 x 5 x 3001): at most 10 steps a frame, 3,001 frames, more than ten
         // times the 100 asked for: refused.
         let mut t = time();
-        let e = apply_time(&mut t, Some(3.001), None).unwrap_err();
+        let e = apply_time(&mut t, Some(3.001), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("3001 frames of 10 steps"), "{e}");
         // 999,999,999,989 steps is prime: refused at once (trial division up to its square
         // root, not a count down from steps / 100).
         let mut t = time();
-        let e = apply_time(&mut t, Some(99_999_999.998_9), None).unwrap_err();
+        let e = apply_time(&mut t, Some(99_999_999.998_9), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("999999999989 frames of 1 steps"), "{e}");
         use crate::ir::model::largest_divisor_at_most as divisor;
         assert_eq!(

@@ -2,7 +2,9 @@
 //! can keep next to the model and compare in review (per frame: cell counts per type, species
 //! totals and extrema to 6 significant digits).
 
-use super::engine::{Engine, NumericalFailure, tidy};
+use super::engine::Engine;
+use super::error::NumericalFailure;
+use super::numbers::tidy;
 
 /// `v` to 6 significant digits, printed in Rust's shortest form.
 pub fn sig6(v: f64) -> String {
