@@ -5,6 +5,7 @@
 //! ([`jit::interp`]) or compiled, then run by the engine.
 
 pub mod chemistry;
+pub mod cli;
 pub mod coupling;
 pub mod hash;
 pub mod io;

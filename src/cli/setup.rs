@@ -1,0 +1,129 @@
+//! From a model file or a stored request to an engine ready to run, each step printing what
+//! stops it and giving the exit code: the part that `run`, `snapshot`, `sweep` and
+//! `sweep-task` share.
+
+use super::console::print_diagnostics;
+use crate::exit;
+use crate::ir::model::ModelIr;
+use crate::lang::check::{self, Options};
+use crate::sim::engine::{Engine, SetupError};
+use crate::sim::run::Request;
+use std::path::Path;
+
+/// Checks a model for `run`: diagnostics printed, the IR or the exit code.
+pub fn load_model(
+    path: &Path,
+    source: Option<&str>,
+    set: &[(String, f64)],
+) -> Result<(String, ModelIr), i32> {
+    let display = path.display().to_string();
+    let opts = Options {
+        overrides: set.to_vec(),
+    };
+    let (source, checked) = match source {
+        Some(s) => (s.to_string(), check::check_source(s, path, &opts)),
+        None => match check::check_file(path, &opts) {
+            Ok(x) => x,
+            Err(d) => {
+                print_diagnostics(&[d], &display, "");
+                return Err(exit::INVALID);
+            }
+        },
+    };
+    print_diagnostics(&checked.diagnostics, &display, &source);
+    match checked.ir {
+        Some(ir) => Ok((source, ir)),
+        None => {
+            let n = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+            eprintln!(
+                "error: {display} has {n} error{}",
+                if n == 1 { "" } else { "s" }
+            );
+            Err(exit::INVALID)
+        }
+    }
+}
+
+/// The checked model, with the time overrides, the stability guard and the engine made.
+pub fn prepare(request: &Request) -> Result<Engine, i32> {
+    let (source, mut ir) = load_model(
+        &request.model_path,
+        Some(&request.model_text),
+        &request.overrides,
+    )?;
+    if let Err(m) = crate::sim::run::apply_time(&mut ir.time, request.end, request.frames) {
+        eprintln!("error: {m}");
+        return Err(exit::USAGE);
+    }
+    // An explicit scheme that would blow up is refused before anything runs.
+    let display = request.model_path.display().to_string();
+    let (summary, stable) = crate::report::summary(&ir, &source, &display);
+    if !stable {
+        eprintln!(
+            "error: {display}: this model is numerically unstable as set up; nothing was run"
+        );
+        for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
+            eprintln!("  {}", line.trim());
+        }
+        eprintln!("  help: `polymorph check {display}` shows every stability number");
+        return Err(exit::INVALID);
+    }
+    Engine::new(ir, request.seed, request.jit).map_err(|e| {
+        eprintln!("error: {e}");
+        match e {
+            SetupError::Numerical(_) => exit::NUMERICAL,
+            _ => exit::INVALID,
+        }
+    })
+}
+
+/// A fresh request from the command line (the model file is read here).
+pub fn request_for(
+    model: &Path,
+    set: &[(String, f64)],
+    seed: u64,
+    end: Option<f64>,
+    frames: Option<u64>,
+    jit: bool,
+) -> Result<Request, i32> {
+    let text = match crate::io::read_input_text(model) {
+        Ok(t) => t,
+        // check_file reports it in the model's terms.
+        Err(_) => return Err(load_model(model, None, set).err().unwrap_or(exit::INVALID)),
+    };
+    Ok(Request {
+        model_hash: crate::hash::fnv1a64(text.as_bytes()),
+        model_text: text,
+        model_path: model.to_path_buf(),
+        overrides: set.to_vec(),
+        seed,
+        end,
+        frames,
+        jit,
+    })
+}
+
+/// The worker pool a run's stages share. The whole run executes inside it, so that every
+/// parallel stage starts from a worker (no hand-over from the main thread at each stage).
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        check_threads(n)?;
+        b = b.num_threads(n);
+    }
+    b.build().map_err(|e| {
+        eprintln!("error: cannot start the worker threads: {e}");
+        exit::USAGE
+    })
+}
+
+/// A worker count a run can start: at least one, and no more than a sweep allows per run
+/// (starting tens of thousands of threads takes longer than most runs).
+pub fn check_threads(n: usize) -> Result<(), i32> {
+    use crate::sweep::plan::MAX_THREADS_PER_RUN;
+    if !(1..=MAX_THREADS_PER_RUN).contains(&n) {
+        eprintln!("error: --threads {n}: give 1 to {MAX_THREADS_PER_RUN} threads");
+        return Err(exit::USAGE);
+    }
+    Ok(())
+}
