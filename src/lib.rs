@@ -13,6 +13,7 @@ pub mod jit;
 pub mod lang;
 pub mod mechanics;
 pub mod report;
+pub mod sbml;
 pub mod sim;
 pub mod sweep;
 pub mod text;
