@@ -37,7 +37,26 @@
 pub mod document;
 pub mod error;
 pub mod expr;
+pub mod flatten;
 pub mod mathml;
+pub mod order;
+pub mod system;
 
 pub use error::{Element, Location, SbmlError};
 pub use expr::{BinOp, Expr, Ty, UnOp, Var};
+pub use system::{Assignment, Kind, OdeSystem, Origin, Param, Quantity, Source, State, Symbol};
+
+/// Reads SBML text into its ODE system.
+pub fn read_str(text: &str) -> Result<OdeSystem, SbmlError> {
+    let model = document::read_model(text)?;
+    flatten::flatten(&model)
+}
+
+/// Reads an SBML file into its ODE system.
+pub fn read_file(path: &std::path::Path) -> Result<OdeSystem, SbmlError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SbmlError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    read_str(&text)
+}
