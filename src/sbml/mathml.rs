@@ -701,3 +701,158 @@ fn split_at_sep(node: Node) -> Vec<String> {
     }
     parts
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(body: &str) -> Result<Expr<Name>> {
+        let text = format!(
+            r#"<r><listOfFunctionDefinitions>
+<f id="twice"><math xmlns="{MATHML_NS}"><lambda><bvar><ci>x</ci></bvar><apply><times/><cn>2</cn><ci>x</ci></apply></lambda></math></f>
+<f id="quad"><math xmlns="{MATHML_NS}"><lambda><bvar><ci>x</ci></bvar><apply><ci>twice</ci><apply><ci>twice</ci><ci>x</ci></apply></apply></lambda></math></f>
+<f id="loop"><math xmlns="{MATHML_NS}"><lambda><bvar><ci>x</ci></bvar><apply><ci>loop</ci><ci>x</ci></apply></lambda></math></f>
+</listOfFunctionDefinitions><math xmlns="{MATHML_NS}">{body}</math></r>"#
+        );
+        let doc = Document::parse(&text).expect("xml");
+        let mut reader = MathReader::new(&doc);
+        let owner = Element {
+            tag: "test".into(),
+            id: None,
+        };
+        for f in doc.descendants().filter(|n| n.has_tag_name("f")) {
+            let math = f.first_element_child().unwrap();
+            reader.define(&owner, f.attribute("id").unwrap(), math)?;
+        }
+        let math = doc.root_element().last_element_child().unwrap();
+        reader.read(&owner, math)
+    }
+
+    /// The value of a tree without identifiers (booleans as 1 and 0).
+    fn value(e: &Expr<Name>) -> f64 {
+        match e {
+            Expr::Num(v) => *v,
+            Expr::Bool(b) => f64::from(*b),
+            Expr::Unary(UnOp::Not, a) => f64::from(value(a) == 0.0),
+            Expr::Unary(UnOp::BoolToF64, a) => value(a),
+            Expr::Unary(op, a) => op.eval(value(a)),
+            Expr::Binary(BinOp::And, a, b) => f64::from(value(a) != 0.0 && value(b) != 0.0),
+            Expr::Binary(BinOp::Or, a, b) => f64::from(value(a) != 0.0 || value(b) != 0.0),
+            Expr::Binary(op, a, b) if op.result() == Ty::Bool => {
+                f64::from(op.eval_cmp(value(a), value(b)))
+            }
+            Expr::Binary(op, a, b) => op.eval_f64(value(a), value(b)),
+            Expr::Select(c, a, b) => {
+                if value(c) != 0.0 {
+                    value(a)
+                } else {
+                    value(b)
+                }
+            }
+            Expr::Var(_) | Expr::Time => panic!("not constant"),
+        }
+    }
+
+    fn eval(body: &str) -> f64 {
+        value(&read(body).unwrap_or_else(|e| panic!("{body}: {e}")))
+    }
+
+    #[test]
+    fn numbers_in_every_notation() {
+        assert_eq!(eval("<cn type=\"integer\"> 42 </cn>"), 42.0);
+        assert_eq!(eval("<cn> -1.5e-3 </cn>"), -1.5e-3);
+        assert_eq!(eval("<cn type=\"e-notation\"> 1.5 <sep/> 3 </cn>"), 1500.0);
+        assert_eq!(eval("<cn type=\"rational\"> 1 <sep/> 4 </cn>"), 0.25);
+        assert_eq!(eval("<cn> INF </cn>"), f64::INFINITY);
+        assert!(eval("<notanumber/>").is_nan());
+        assert_eq!(eval("<exponentiale/>"), std::f64::consts::E);
+    }
+
+    #[test]
+    fn operators_and_their_arities() {
+        assert_eq!(eval("<apply><plus/></apply>"), 0.0);
+        assert_eq!(eval("<apply><times/></apply>"), 1.0);
+        assert_eq!(eval("<apply><minus/><cn>3</cn></apply>"), -3.0);
+        assert_eq!(
+            eval("<apply><minus/><cn>10</cn><cn>3</cn><cn>2</cn></apply>"),
+            5.0
+        );
+        assert_eq!(
+            eval("<apply><root/><degree><cn>3</cn></degree><cn>27</cn></apply>"),
+            3.0
+        );
+        assert_eq!(eval("<apply><root/><cn>16</cn></apply>"), 4.0);
+        assert_eq!(
+            eval("<apply><log/><logbase><cn>2</cn></logbase><cn>8</cn></apply>"),
+            3.0
+        );
+        assert_eq!(eval("<apply><log/><cn>1000</cn></apply>"), 3.0);
+        assert_eq!(
+            eval("<apply><quotient/><cn>-7</cn><cn>2</cn></apply>"),
+            -3.0
+        );
+        assert_eq!(eval("<apply><rem/><cn>-7</cn><cn>2</cn></apply>"), -1.0);
+        assert_eq!(eval("<apply><factorial/><cn>5</cn></apply>"), 120.0);
+        assert_eq!(eval("<apply><ceiling/><cn>-1.5</cn></apply>"), -1.0);
+        assert_eq!(
+            eval("<apply><max/><cn>1</cn><cn>4</cn><cn>2</cn></apply>"),
+            4.0
+        );
+        let sec = eval("<apply><sec/><cn>0.5</cn></apply>");
+        assert!((sec - 1.0 / 0.5f64.cos()).abs() < 1e-15);
+        let arccoth = eval("<apply><arccoth/><cn>2</cn></apply>");
+        assert!((arccoth - 0.5f64.atanh()).abs() < 1e-15);
+        for bad in [
+            "<apply><divide/><cn>1</cn></apply>",
+            "<apply><neq/><cn>1</cn><cn>2</cn><cn>3</cn></apply>",
+            "<apply><not/></apply>",
+            "<apply><sin/><cn>1</cn><cn>2</cn></apply>",
+            "<apply><plus/><degree><cn>2</cn></degree><cn>1</cn></apply>",
+        ] {
+            assert!(matches!(read(bad), Err(SbmlError::MathMl { .. })), "{bad}");
+        }
+    }
+
+    #[test]
+    fn logic_chains_and_piecewise() {
+        assert_eq!(
+            eval("<apply><lt/><cn>1</cn><cn>2</cn><cn>3</cn></apply>"),
+            1.0
+        );
+        assert_eq!(
+            eval("<apply><lt/><cn>1</cn><cn>3</cn><cn>2</cn></apply>"),
+            0.0
+        );
+        assert_eq!(eval("<apply><xor/><true/><true/><true/></apply>"), 1.0);
+        assert_eq!(eval("<apply><xor/><true/><false/><true/></apply>"), 0.0);
+        assert_eq!(eval("<apply><implies/><false/><false/></apply>"), 1.0);
+        assert_eq!(eval("<apply><implies/><true/><false/></apply>"), 0.0);
+        assert_eq!(eval("<apply><and/></apply>"), 1.0);
+        // A number where a bool is expected is true when non-zero, and the reverse.
+        assert_eq!(eval("<apply><and/><cn>2</cn><true/></apply>"), 1.0);
+        assert_eq!(eval("<apply><plus/><true/><true/></apply>"), 2.0);
+        let pw = |x: &str| {
+            eval(&format!(
+                "<piecewise><piece><cn>1</cn><apply><lt/><cn>{x}</cn><cn>0</cn></apply></piece>\
+                 <piece><cn>2</cn><apply><lt/><cn>{x}</cn><cn>1</cn></apply></piece>\
+                 <otherwise><cn>3</cn></otherwise></piecewise>"
+            ))
+        };
+        assert_eq!((pw("-1"), pw("0.5"), pw("5")), (1.0, 2.0, 3.0));
+        let undefined = "<piecewise><piece><cn>1</cn><false/></piece></piecewise>";
+        assert!(eval(undefined).is_nan());
+    }
+
+    #[test]
+    fn function_calls_are_inlined() {
+        assert_eq!(eval("<apply><ci> quad </ci><cn>3</cn></apply>"), 12.0);
+        assert!(matches!(
+            read("<apply><ci>twice</ci><cn>1</cn><cn>2</cn></apply>"),
+            Err(SbmlError::MathMl { .. })
+        ));
+        let e = read("<apply><ci>loop</ci><cn>1</cn></apply>").unwrap_err();
+        assert!(e.to_string().contains("calls itself"), "{e}");
+        let e = read("<apply><ci>nothing</ci><cn>1</cn></apply>").unwrap_err();
+        assert!(e.to_string().contains("no function definition"), "{e}");
+    }
+}
