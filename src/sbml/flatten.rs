@@ -6,9 +6,9 @@
 //! 3. a species that reactions change (a reactant or product, neither `boundaryCondition` nor
 //!    `constant`): a state holding its amount, `d amount / dt = Σ stoichiometry × rate`;
 //! 4. the target of an initial assignment, and nothing else changes it: an assignment of its
-//!    value at `t = 0` ([`Source::InitialValue`]); for a species, of its amount, which is what
-//!    stays constant when nothing changes a species (so is one given by its concentration in
-//!    a compartment whose size varies);
+//!    value at `t = 0` ([`Source::InitialValue`], constant for the run). Such a species, and
+//!    one given by its initial concentration in a compartment whose size varies, holds its
+//!    amount: that is what stays constant when nothing changes a species;
 //! 5. otherwise: a param with the value of its attribute (`size`, `value`, `initialAmount` or
 //!    `initialConcentration`, `stoichiometry`). A parameter or compartment with
 //!    `constant="false"` stays a param: without events nothing else can change it.
@@ -16,8 +16,9 @@
 //! A compartment may vary (by a rule): a species that reactions change keeps its amount as
 //! state, so its concentration `n / V(t)` follows the size, as SBML means.
 //!
-//! A rule or initial assignment on a species acts on its concentration, or on its amount
-//! where it has only substance units, and the species' variable then holds that quantity.
+//! A rule on a species acts on its concentration, or on its amount where it has only
+//! substance units, and the species' variable then holds that quantity; an initial assignment
+//! gives the same quantity, converted to what the variable holds.
 //! Initial values at `t = 0` come from the attributes, overridden by initial assignments, with
 //! assignment rules holding at `t = 0` as at any time: all of them are evaluated in dependency
 //! order (substituted into one another) so that each state's initial value is an expression of

@@ -15,7 +15,7 @@
 //! |---|---|
 //! | compartment | a param (its `size`); an assignment if an assignment rule or initial assignment sets it; a state with a rate rule. `constant="false"` alone changes nothing (there are no events) |
 //! | species changed by reactions | a state holding its **amount**: `d n / dt = Σ_r ν_r v_r`, products `+`, reactants `-` |
-//! | species with a rate or assignment rule (or initial assignment) | a state or assignment holding its **concentration**, or its amount if `hasOnlySubstanceUnits` |
+//! | species with a rate or assignment rule | a state or assignment holding its **concentration**, or its amount if `hasOnlySubstanceUnits` (a rate rule is `d[S]/dt`, even where the compartment varies) |
 //! | species that nothing changes (boundary, constant, or in no reaction) | a param with its `initialAmount` or `initialConcentration`; its amount (constant) as an assignment where an initial assignment sets it or its compartment's size varies |
 //! | a species' id in math | its concentration `n / V` (its amount if `hasOnlySubstanceUnits`), converting from what its variable holds |
 //! | parameter | a param (`value`); a state with a rate rule; an assignment with an assignment rule or initial assignment |
