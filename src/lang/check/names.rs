@@ -1,0 +1,348 @@
+//! Names: the built-in ones, the model's declarations, and a cell's attributes, each in the
+//! scopes where it has a value.
+
+use super::state::{Checker, NameKind, Scope, Val, did_you_mean, err, suggest};
+use crate::ir::expr::{CellAttr, CellRef, Input};
+use crate::lang::ast::{Ident, Span};
+
+/// among the model's cell attributes).
+pub(super) const DEFAULT_CELL_ATTRS: &[&str] = &["growth_rate", "max_area"];
+
+/// The name of the one cell type of a model without `cell types`.
+pub const DEFAULT_CELL_TYPE: &str = "default";
+
+/// The per-cell attributes every cell has, besides those of the `cells` block.
+pub(super) const BUILTIN_CELL_ATTRS: &[&str] = &[
+    "area",
+    "perimeter",
+    "type",
+    "index",
+    "age",
+    "centroid",
+    "phase",
+    "target_area",
+];
+
+pub(super) const FUNCTIONS: &[&str] = &[
+    "exp", "log", "sqrt", "sin", "cos", "tanh", "abs", "floor", "pow", "min", "max", "hill",
+    "norm", "dot", "vec", "grad",
+];
+
+pub(super) const RESERVED: &[&str] = &[
+    "x",
+    "y",
+    "t",
+    "pi",
+    "inside",
+    "cell",
+    "true",
+    "false",
+    "cell_count",
+];
+
+impl Checker<'_> {
+    pub(super) fn scope_error(&mut self, span: Span, what: &str, scope: Scope, hint: &str) -> Val {
+        self.report(
+            err(
+                "pm::wrong-scope",
+                format!("{what} is not available in {}", scope.describe()),
+            )
+            .at(span, "not available here")
+            .help(hint.to_string()),
+        );
+        Val::Err
+    }
+
+    pub(super) fn name(&mut self, id: &Ident, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        let a = &mut self.arena;
+        match n {
+            "pi" => return Val::F(a.constant(std::f64::consts::PI)),
+            "true" => return Val::B(a.boolean(true)),
+            "false" => return Val::B(a.boolean(false)),
+            "t" => {
+                return match scope {
+                    Scope::Const => self.scope_error(
+                        id.span,
+                        "the time `t`",
+                        scope,
+                        "constants are fixed before the run starts",
+                    ),
+                    Scope::Initial => self.scope_error(
+                        id.span,
+                        "the time `t`",
+                        scope,
+                        "initial conditions are at t = 0",
+                    ),
+                    _ => Val::F(a.input(Input::Time)),
+                };
+            }
+            "x" | "y" => {
+                return match scope {
+                    Scope::Node | Scope::Initial | Scope::Boundary => {
+                        Val::F(a.input(if n == "x" { Input::X } else { Input::Y }))
+                    }
+                    Scope::Cell | Scope::CellAttrs | Scope::Pair => self.scope_error(
+                        id.span,
+                        &format!("the grid position `{n}`"),
+                        scope,
+                        &format!("a cell's position is `cell.centroid.{n}`"),
+                    ),
+                    _ => self.scope_error(
+                        id.span,
+                        &format!("the position `{n}`"),
+                        scope,
+                        "positions exist at grid nodes",
+                    ),
+                };
+            }
+            "inside" => {
+                return match scope {
+                    Scope::Node | Scope::Initial => Val::B(a.input(Input::Inside)),
+                    _ => self.scope_error(
+                        id.span,
+                        "`inside`",
+                        scope,
+                        "`inside` tells whether a grid node lies in a cell",
+                    ),
+                };
+            }
+            "cell_count" => {
+                return match scope {
+                    Scope::Global | Scope::Cell => Val::F(a.input(Input::CellCount)),
+                    _ => self.scope_error(
+                        id.span,
+                        "`cell_count`",
+                        scope,
+                        "the cell count is known in events and cell rules",
+                    ),
+                };
+            }
+            // `a` and `b` are the contact pair only where no declaration of that name exists.
+            "cell" | "a" | "b" if n == "cell" || !self.names.contains_key(n) => {
+                let hint = if n == "cell" {
+                    "use one of its attributes, e.g. `cell.area` or `cell.type`"
+                } else {
+                    "use one of its attributes, e.g. `a.type`"
+                };
+                self.report(
+                    err("pm::type-mismatch", format!("`{n}` is a cell, not a value"))
+                        .at(id.span, "a cell")
+                        .help(hint),
+                );
+                return Val::Err;
+            }
+            _ => {}
+        }
+        match self.names.get(n).map(|x| x.0) {
+            Some(NameKind::Param(i)) => {
+                if i >= self.params_ready {
+                    self.report(
+                        err(
+                            "pm::used-before-defined",
+                            format!("param `{n}` is used before its definition"),
+                        )
+                        .at(id.span, "not yet defined")
+                        .also(self.params[i].span, "defined here")
+                        .help(
+                            "params may use only the params above them: move this one further down",
+                        ),
+                    );
+                    return Val::Err;
+                }
+                let p = &self.params[i];
+                if p.mutable {
+                    if scope == Scope::Const {
+                        self.report(
+                            err("pm::not-constant", format!("param `{n}` is changed by an event, so it is not a constant here"))
+                                .at(id.span, "changes while running")
+                                .help("use a param that no event sets"),
+                        );
+                        return Val::Err;
+                    }
+                    Val::F(self.arena.input(Input::Param(i as u32)))
+                } else {
+                    Val::F(self.arena.constant(p.value))
+                }
+            }
+            Some(NameKind::CellType(i)) => Val::T(self.arena.constant(i as f64)),
+            Some(NameKind::Species(i)) => match scope {
+                Scope::Node => Val::F(self.arena.input(Input::Species(i as u32))),
+                Scope::Cell => Val::F(
+                    self.arena
+                        .input(Input::Cell(CellRef::This, CellAttr::Species(i as u32))),
+                ),
+                Scope::Pair => self.scope_error(
+                    id.span,
+                    &format!("the species `{n}`"),
+                    scope,
+                    &format!("write `a.{n}` or `b.{n}`"),
+                ),
+                _ => self.scope_error(
+                    id.span,
+                    &format!("the species `{n}`"),
+                    scope,
+                    "concentrations are read in reactions (per node) and cell rules (per cell)",
+                ),
+            },
+            Some(NameKind::Kinetic(i))
+                if matches!(scope, Scope::Node | Scope::Cell)
+                    && self.kinetic_uniform.get(i).copied().flatten().is_some() =>
+            {
+                Val::F(self.arena.constant(self.kinetic_uniform[i].unwrap()))
+            }
+            Some(NameKind::Kinetic(i))
+                if scope == Scope::Cell
+                    && self.kinetic_expr.get(i).copied().flatten().is_some() =>
+            {
+                Val::F(self.kinetic_expr[i].unwrap())
+            }
+            Some(NameKind::Kinetic(i)) => match scope {
+                Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),
+                Scope::Cell => Val::F(
+                    self.arena
+                        .input(Input::Cell(CellRef::This, CellAttr::Kinetic(i as u32))),
+                ),
+                Scope::Pair => self.scope_error(
+                    id.span,
+                    &format!("the kinetic coefficient `{n}`"),
+                    scope,
+                    &format!("write `a.{n}` or `b.{n}`"),
+                ),
+                _ => self.scope_error(
+                    id.span,
+                    &format!("the kinetic coefficient `{n}`"),
+                    scope,
+                    "kinetic coefficients are read in reactions and cell rules",
+                ),
+            },
+            Some(NameKind::CellAttr(_)) => {
+                self.report(
+                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                        .at(id.span, "needs its cell")
+                        .help(format!("write `cell.{n}`")),
+                );
+                Val::Err
+            }
+            None if self.shadowed.iter().any(|s| s == n) => Val::Err,
+            None if self.cell_attr_names.iter().any(|a| a == n)
+                || BUILTIN_CELL_ATTRS.contains(&n) =>
+            {
+                let who = if scope == Scope::Pair { "a" } else { "cell" };
+                self.report(
+                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                        .at(id.span, "needs its cell")
+                        .help(format!("write `{who}.{n}`")),
+                );
+                Val::Err
+            }
+            None => {
+                let mut cands: Vec<&str> = self.names.keys().map(String::as_str).collect();
+                cands.extend(["pi", "t", "x", "y", "inside", "true", "false", "cell_count"]);
+                cands.sort_unstable();
+                let help = match did_you_mean(n, cands.iter().copied()) {
+                    Some(c) => {
+                        let what = match self.names.get(c).map(|x| x.0) {
+                            Some(NameKind::Species(_)) => "species ",
+                            Some(NameKind::Kinetic(_)) => "kinetic coefficient ",
+                            Some(NameKind::Param(_)) => "param ",
+                            Some(NameKind::CellType(_)) => "cell type ",
+                            _ => "",
+                        };
+                        Some(format!("did you mean the {what}`{c}`?"))
+                    }
+                    None if FUNCTIONS.contains(&n) => {
+                        Some(format!("`{n}` is a function: call it as `{n}(...)`"))
+                    }
+                    None => Some(
+                        "declare it first (`param`, `species`, `kinetic`, or in `cell types`)"
+                            .into(),
+                    ),
+                };
+                self.report(
+                    err("pm::unknown-name", format!("unknown name `{n}`"))
+                        .at(id.span, "not declared")
+                        .help_opt(help),
+                );
+                Val::Err
+            }
+        }
+    }
+
+    pub(super) fn cell_attr(&mut self, who: CellRef, field: &Ident, scope: Scope) -> Val {
+        let f = field.name.as_str();
+        let a = &mut self.arena;
+        let mut get = |attr| a.input(Input::Cell(who, attr));
+
+        match f {
+            "area" => Val::F(get(CellAttr::Area)),
+            "perimeter" => Val::F(get(CellAttr::Perimeter)),
+            "type" => Val::T(get(CellAttr::Type)),
+            "index" => Val::F(get(CellAttr::Index)),
+            "age" => Val::F(get(CellAttr::Age)),
+            "phase" => Val::F(get(CellAttr::Phase)),
+            "target_area" => Val::F(get(CellAttr::TargetArea)),
+            "centroid" => Val::V(get(CellAttr::CentroidX), get(CellAttr::CentroidY)),
+            _ => {
+                if let Some(i) = self.cell_attr_names.iter().position(|n| n == f) {
+                    Val::F(self.arena.input(Input::Cell(who, CellAttr::Attr(i as u32))))
+                } else if who != CellRef::This && self.species_names.iter().any(|n| n == f) {
+                    let i = self.species_names.iter().position(|n| n == f).unwrap();
+                    Val::F(
+                        self.arena
+                            .input(Input::Cell(who, CellAttr::Species(i as u32))),
+                    )
+                } else if who != CellRef::This && self.kinetic_names.iter().any(|n| n == f) {
+                    let i = self.kinetic_names.iter().position(|n| n == f).unwrap();
+                    match self.kinetic_uniform.get(i).copied().flatten() {
+                        Some(v) => Val::F(self.arena.constant(v)),
+                        None => Val::F(
+                            self.arena
+                                .input(Input::Cell(who, CellAttr::Kinetic(i as u32))),
+                        ),
+                    }
+                } else {
+                    let mut cands: Vec<&str> = BUILTIN_CELL_ATTRS.to_vec();
+                    cands.extend(self.cell_attr_names.iter().map(String::as_str));
+                    let owner = match who {
+                        CellRef::This => "cell",
+                        CellRef::A => "a",
+                        CellRef::B => "b",
+                    };
+                    let mut help = suggest(f, &cands, "the cell attributes are");
+                    let species = self.species_names.iter().any(|n| n == f);
+                    let kinetic = self.kinetic_names.iter().any(|n| n == f);
+                    if who == CellRef::This && (species || kinetic) {
+                        // Where `f` alone is available, say what it is there.
+                        let what = if species {
+                            "species"
+                        } else {
+                            "kinetic coefficient"
+                        };
+                        help = Some(match scope {
+                            Scope::Cell => format!(
+                                "`{f}` is a {what}: in a cell rule, write `{f}` alone, it is the cell's own value"
+                            ),
+                            Scope::Node if species => format!(
+                                "`{f}` is a species: in a reaction, `{f}` alone is its concentration at the grid node"
+                            ),
+                            Scope::Node => format!(
+                                "`{f}` is a kinetic coefficient: in a reaction, `{f}` alone is its value at the grid node (the value of the cell there, or `outside`)"
+                            ),
+                            _ => format!(
+                                "`{f}` is a {what}, not a cell attribute, and {} cannot read it",
+                                scope.describe()
+                            ),
+                        });
+                    }
+                    self.report(
+                        err("pm::unknown-name", format!("cells have no attribute `{f}`"))
+                            .at(field.span, format!("not an attribute of `{owner}`"))
+                            .help_opt(help),
+                    );
+                    return Val::Err;
+                }
+            }
+        }
+    }
+}
