@@ -2,7 +2,7 @@
 
 use super::names::FUNCTIONS;
 use super::state::{Checker, Scope, Val, err, suggest};
-use crate::ir::expr::{Arena, BinOp, CellAttr, CellRef, Input, UnOp};
+use crate::ir::expr::{Arena, BinOp, CellAttr, CellRef, Handle, Input, UnOp};
 use crate::lang::ast::{self, ExprKind};
 
 impl Checker<'_> {
@@ -21,42 +21,8 @@ impl Checker<'_> {
             );
             return Val::Err;
         }
-        let arity = |n: usize| -> (usize, usize) { (n, n) };
-        let (lo, hi) = match f {
-            "exp" | "log" | "sqrt" | "sin" | "cos" | "tanh" | "abs" | "floor" | "norm" | "grad" => {
-                arity(1)
-            }
-            "pow" | "dot" | "vec" => arity(2),
-            "min" | "max" => (2, usize::MAX),
-            "hill" => arity(3),
-            "lognormal" | "normal" | "uniform" | "constant" => {
-                self.report(
-                    err("pm::misplaced", format!("`{f}(...)` is a distribution, drawn once per cell"))
-                        .at(call.span, "not an expression")
-                        .help(format!("sample it with `~`, e.g. `growth_rate ~ {f}(...)` in `cells` or `inside ~ {f}(...)` in a coefficient")),
-                );
-                return Val::Err;
-            }
-            "dirichlet" | "neumann" | "zero_flux" => {
-                self.report(
-                    err(
-                        "pm::misplaced",
-                        format!("`{f}(...)` is a boundary condition"),
-                    )
-                    .at(call.span, "not an expression")
-                    .help(format!(
-                        "write it as `boundary west = {f}(...)` in a species"
-                    )),
-                );
-                return Val::Err;
-            }
-            _ => {
-                let d = err("pm::unknown-function", format!("unknown function `{f}`"))
-                    .at(call.name.span, "not a function")
-                    .help_opt(suggest(f, FUNCTIONS, "the functions are"));
-                self.report(d);
-                return Val::Err;
-            }
+        let Some((lo, hi)) = self.arity(call) else {
+            return Val::Err;
         };
         let n = call.args.len();
         if n < lo || n > hi {
@@ -80,57 +46,116 @@ impl Checker<'_> {
             return Val::Err;
         }
         if f == "grad" {
-            let arg = &call.args[0].value;
-            let ExprKind::Name(id) = &arg.kind else {
-                self.report(
-                    err("pm::type-mismatch", "`grad` takes the name of a species")
-                        .at(arg.span, "not a species name")
-                        .help("e.g. `grad(c1)`"),
-                );
-                return Val::Err;
-            };
-            let Some(i) = self.species_names.iter().position(|s| *s == id.name) else {
-                if self.shadowed.contains(&id.name) {
-                    return Val::Err;
-                }
-                let refs: Vec<&str> = self.species_names.iter().map(String::as_str).collect();
-                let d = err(
-                    "pm::unknown-name",
-                    format!("`grad` needs a species, and `{}` is not one", id.name),
-                )
-                .at(id.span, "not a species")
-                .help_opt(suggest(&id.name, &refs, "the species are"));
-                self.report(d);
-                return Val::Err;
-            };
-            if scope != Scope::Cell {
-                let hint = if scope == Scope::Node {
-                    "reactions see the concentration at each grid node; gradients are cell averages, read in `rules`"
-                } else {
-                    "gradients are cell averages, read in `rules`"
-                };
-                return self.scope_error(
-                    call.span,
-                    &format!("the cell-averaged gradient `grad({})`", id.name),
-                    scope,
-                    hint,
-                );
-            }
-            let x = self
-                .arena
-                .input(Input::Cell(CellRef::This, CellAttr::GradX(i as u32)));
-            let y = self
-                .arena
-                .input(Input::Cell(CellRef::This, CellAttr::GradY(i as u32)));
-            return Val::V(x, y);
+            return self.grad(call, scope);
         }
+        let Some((vals, hs)) = self.call_operands(call, scope) else {
+            return Val::Err;
+        };
+        self.apply(f, &vals, &hs)
+    }
+
+    /// The least and most arguments of a function; `None` (reported) for a name that is not
+    /// one, or that is a distribution or a boundary condition, out of place.
+    fn arity(&mut self, call: &ast::Call) -> Option<(usize, usize)> {
+        let f = call.name.name.as_str();
+        let arity = |n: usize| -> (usize, usize) { (n, n) };
+        let (lo, hi) = match f {
+            "exp" | "log" | "sqrt" | "sin" | "cos" | "tanh" | "abs" | "floor" | "norm" | "grad" => {
+                arity(1)
+            }
+            "pow" | "dot" | "vec" => arity(2),
+            "min" | "max" => (2, usize::MAX),
+            "hill" => arity(3),
+            "lognormal" | "normal" | "uniform" | "constant" => {
+                self.report(
+                    err("pm::misplaced", format!("`{f}(...)` is a distribution, drawn once per cell"))
+                        .at(call.span, "not an expression")
+                        .help(format!("sample it with `~`, e.g. `growth_rate ~ {f}(...)` in `cells` or `inside ~ {f}(...)` in a coefficient")),
+                );
+                return None;
+            }
+            "dirichlet" | "neumann" | "zero_flux" => {
+                self.report(
+                    err(
+                        "pm::misplaced",
+                        format!("`{f}(...)` is a boundary condition"),
+                    )
+                    .at(call.span, "not an expression")
+                    .help(format!(
+                        "write it as `boundary west = {f}(...)` in a species"
+                    )),
+                );
+                return None;
+            }
+            _ => {
+                let d = err("pm::unknown-function", format!("unknown function `{f}`"))
+                    .at(call.name.span, "not a function")
+                    .help_opt(suggest(f, FUNCTIONS, "the functions are"));
+                self.report(d);
+                return None;
+            }
+        };
+        Some((lo, hi))
+    }
+
+    /// `grad(species)`: the cell-averaged gradient, in a cell rule.
+    fn grad(&mut self, call: &ast::Call, scope: Scope) -> Val {
+        let arg = &call.args[0].value;
+        let ExprKind::Name(id) = &arg.kind else {
+            self.report(
+                err("pm::type-mismatch", "`grad` takes the name of a species")
+                    .at(arg.span, "not a species name")
+                    .help("e.g. `grad(c1)`"),
+            );
+            return Val::Err;
+        };
+        let Some(i) = self.species_names.iter().position(|s| *s == id.name) else {
+            if self.shadowed.contains(&id.name) {
+                return Val::Err;
+            }
+            let refs: Vec<&str> = self.species_names.iter().map(String::as_str).collect();
+            let d = err(
+                "pm::unknown-name",
+                format!("`grad` needs a species, and `{}` is not one", id.name),
+            )
+            .at(id.span, "not a species")
+            .help_opt(suggest(&id.name, &refs, "the species are"));
+            self.report(d);
+            return Val::Err;
+        };
+        if scope != Scope::Cell {
+            let hint = if scope == Scope::Node {
+                "reactions see the concentration at each grid node; gradients are cell averages, read in `rules`"
+            } else {
+                "gradients are cell averages, read in `rules`"
+            };
+            return self.scope_error(
+                call.span,
+                &format!("the cell-averaged gradient `grad({})`", id.name),
+                scope,
+                hint,
+            );
+        }
+        let x = self
+            .arena
+            .input(Input::Cell(CellRef::This, CellAttr::GradX(i as u32)));
+        let y = self
+            .arena
+            .input(Input::Cell(CellRef::This, CellAttr::GradY(i as u32)));
+        Val::V(x, y)
+    }
+
+    /// The lowered arguments, and those that are numbers as handles: numbers for most
+    /// functions, vectors for `norm` and `dot`.
+    fn call_operands(&mut self, call: &ast::Call, scope: Scope) -> Option<(Vec<Val>, Vec<Handle>)> {
+        let f = call.name.name.as_str();
         let vals: Vec<Val> = call
             .args
             .iter()
             .map(|a| self.lower(&a.value, scope))
             .collect();
         if vals.iter().any(|v| matches!(v, Val::Err)) {
-            return Val::Err;
+            return None;
         }
         let vectors = matches!(f, "norm" | "dot");
         let mut hs = Vec::new();
@@ -152,10 +177,15 @@ impl Checker<'_> {
                         .at(arg.value.span, v.kind())
                         .help(signature(f)),
                     );
-                    return Val::Err;
+                    return None;
                 }
             }
         }
+        Some((vals, hs))
+    }
+
+    /// Applies the function `f` to its checked arguments.
+    fn apply(&mut self, f: &str, vals: &[Val], hs: &[Handle]) -> Val {
         let a = &mut self.arena;
         let un = |a: &mut Arena, op| Val::F(a.unary(op, hs[0]));
         match f {

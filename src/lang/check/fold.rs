@@ -71,11 +71,10 @@ impl Checker<'_> {
         }
     }
 
-    /// Lowers an expression, and reports a constant that folding made infinite or NaN from
-    /// finite values, at the innermost operation the model wrote that did it (`log(0)`), once.
-    pub(super) fn lower(&mut self, e: &Expr, scope: Scope) -> Val {
-        let seen = self.nonfinite;
-        let v = self.lower_node(e, scope);
+    /// Reports `v` when it is a constant that folding made infinite or NaN from finite values,
+    /// at the innermost operation the model wrote that did it (`log(0)`), once: `seen` is the
+    /// count of such constants before `e` was lowered.
+    pub(super) fn nonfinite_folded(&mut self, e: &Expr, scope: Scope, seen: usize, v: Val) -> Val {
         let value = |cx: &Self, h: Handle| cx.arena.as_const(h).filter(|x| !x.is_finite());
         let bad = match v {
             Val::F(h) => value(self, h),
@@ -116,20 +115,6 @@ impl Checker<'_> {
                 .help(help),
         );
         Val::Err
-    }
-
-    /// Lowers `e`; when `dead`, as a part that a constant condition leaves unused, where a
-    /// non-finite constant or a division by zero is no mistake (`if P > 0 { 1 / P } else { 0 }`).
-    pub(super) fn lower_maybe_dead(&mut self, e: &Expr, scope: Scope, dead: bool) -> Val {
-        if !dead {
-            return self.lower(e, scope);
-        }
-        let seen = self.nonfinite;
-        self.dead += 1;
-        let v = self.lower(e, scope);
-        self.dead -= 1;
-        self.nonfinite = seen;
-        v
     }
 }
 

@@ -54,70 +54,86 @@ impl Checker<'_> {
     }
 
     pub(super) fn name(&mut self, id: &Ident, scope: Scope) -> Val {
+        if let Some(v) = self.builtin_name(id, scope) {
+            return v;
+        }
+        let n = id.name.as_str();
+        match self.names.get(n).map(|x| x.0) {
+            Some(NameKind::Param(i)) => self.param_value(id, i, scope),
+            Some(NameKind::CellType(i)) => Val::T(self.arena.constant(i as f64)),
+            Some(NameKind::Species(i)) => self.species_value(id, i, scope),
+            Some(NameKind::Kinetic(i)) => self.kinetic_value(id, i, scope),
+            Some(NameKind::CellAttr(_)) => {
+                self.report(
+                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                        .at(id.span, "needs its cell")
+                        .help(format!("write `cell.{n}`")),
+                );
+                Val::Err
+            }
+            None => self.undeclared_name(id, scope),
+        }
+    }
+
+    /// The built-in names (`pi`, `t`, `x`, `inside`, `cell_count`, ...), each where it has a
+    /// value; `None` for any other name.
+    fn builtin_name(&mut self, id: &Ident, scope: Scope) -> Option<Val> {
         let n = id.name.as_str();
         let a = &mut self.arena;
         match n {
-            "pi" => return Val::F(a.constant(std::f64::consts::PI)),
-            "true" => return Val::B(a.boolean(true)),
-            "false" => return Val::B(a.boolean(false)),
-            "t" => {
-                return match scope {
-                    Scope::Const => self.scope_error(
-                        id.span,
-                        "the time `t`",
-                        scope,
-                        "constants are fixed before the run starts",
-                    ),
-                    Scope::Initial => self.scope_error(
-                        id.span,
-                        "the time `t`",
-                        scope,
-                        "initial conditions are at t = 0",
-                    ),
-                    _ => Val::F(a.input(Input::Time)),
-                };
-            }
-            "x" | "y" => {
-                return match scope {
-                    Scope::Node | Scope::Initial | Scope::Boundary => {
-                        Val::F(a.input(if n == "x" { Input::X } else { Input::Y }))
-                    }
-                    Scope::Cell | Scope::CellAttrs | Scope::Pair => self.scope_error(
-                        id.span,
-                        &format!("the grid position `{n}`"),
-                        scope,
-                        &format!("a cell's position is `cell.centroid.{n}`"),
-                    ),
-                    _ => self.scope_error(
-                        id.span,
-                        &format!("the position `{n}`"),
-                        scope,
-                        "positions exist at grid nodes",
-                    ),
-                };
-            }
-            "inside" => {
-                return match scope {
-                    Scope::Node | Scope::Initial => Val::B(a.input(Input::Inside)),
-                    _ => self.scope_error(
-                        id.span,
-                        "`inside`",
-                        scope,
-                        "`inside` tells whether a grid node lies in a cell",
-                    ),
-                };
-            }
-            "cell_count" => {
-                return match scope {
-                    Scope::Global | Scope::Cell => Val::F(a.input(Input::CellCount)),
-                    _ => self.scope_error(
-                        id.span,
-                        "`cell_count`",
-                        scope,
-                        "the cell count is known in events and cell rules",
-                    ),
-                };
-            }
+            "pi" => Some(Val::F(a.constant(std::f64::consts::PI))),
+            "true" => Some(Val::B(a.boolean(true))),
+            "false" => Some(Val::B(a.boolean(false))),
+            "t" => Some(match scope {
+                Scope::Const => self.scope_error(
+                    id.span,
+                    "the time `t`",
+                    scope,
+                    "constants are fixed before the run starts",
+                ),
+                Scope::Initial => self.scope_error(
+                    id.span,
+                    "the time `t`",
+                    scope,
+                    "initial conditions are at t = 0",
+                ),
+                _ => Val::F(a.input(Input::Time)),
+            }),
+            "x" | "y" => Some(match scope {
+                Scope::Node | Scope::Initial | Scope::Boundary => {
+                    Val::F(a.input(if n == "x" { Input::X } else { Input::Y }))
+                }
+                Scope::Cell | Scope::CellAttrs | Scope::Pair => self.scope_error(
+                    id.span,
+                    &format!("the grid position `{n}`"),
+                    scope,
+                    &format!("a cell's position is `cell.centroid.{n}`"),
+                ),
+                _ => self.scope_error(
+                    id.span,
+                    &format!("the position `{n}`"),
+                    scope,
+                    "positions exist at grid nodes",
+                ),
+            }),
+            "inside" => Some(match scope {
+                Scope::Node | Scope::Initial => Val::B(a.input(Input::Inside)),
+                _ => self.scope_error(
+                    id.span,
+                    "`inside`",
+                    scope,
+                    "`inside` tells whether a grid node lies in a cell",
+                ),
+            }),
+            "cell_count" => Some(match scope {
+                Scope::Global | Scope::Cell => Val::F(a.input(Input::CellCount)),
+                _ => self.scope_error(
+                    id.span,
+                    "`cell_count`",
+                    scope,
+                    "the cell count is known in events and cell rules",
+                ),
+            }),
             // `a` and `b` are the contact pair only where no declaration of that name exists.
             "cell" | "a" | "b" if n == "cell" || !self.names.contains_key(n) => {
                 let hint = if n == "cell" {
@@ -130,143 +146,146 @@ impl Checker<'_> {
                         .at(id.span, "a cell")
                         .help(hint),
                 );
+                Some(Val::Err)
+            }
+            _ => None,
+        }
+    }
+
+    /// A param: its value, or an input when an event changes it.
+    fn param_value(&mut self, id: &Ident, i: usize, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        if i >= self.params_ready {
+            self.report(
+                err(
+                    "pm::used-before-defined",
+                    format!("param `{n}` is used before its definition"),
+                )
+                .at(id.span, "not yet defined")
+                .also(self.params[i].span, "defined here")
+                .help("params may use only the params above them: move this one further down"),
+            );
+            return Val::Err;
+        }
+        let p = &self.params[i];
+        if p.mutable {
+            if scope == Scope::Const {
+                self.report(
+                    err(
+                        "pm::not-constant",
+                        format!("param `{n}` is changed by an event, so it is not a constant here"),
+                    )
+                    .at(id.span, "changes while running")
+                    .help("use a param that no event sets"),
+                );
                 return Val::Err;
             }
-            _ => {}
+            Val::F(self.arena.input(Input::Param(i as u32)))
+        } else {
+            Val::F(self.arena.constant(p.value))
         }
-        match self.names.get(n).map(|x| x.0) {
-            Some(NameKind::Param(i)) => {
-                if i >= self.params_ready {
-                    self.report(
-                        err(
-                            "pm::used-before-defined",
-                            format!("param `{n}` is used before its definition"),
-                        )
-                        .at(id.span, "not yet defined")
-                        .also(self.params[i].span, "defined here")
-                        .help(
-                            "params may use only the params above them: move this one further down",
-                        ),
-                    );
-                    return Val::Err;
-                }
-                let p = &self.params[i];
-                if p.mutable {
-                    if scope == Scope::Const {
-                        self.report(
-                            err("pm::not-constant", format!("param `{n}` is changed by an event, so it is not a constant here"))
-                                .at(id.span, "changes while running")
-                                .help("use a param that no event sets"),
-                        );
-                        return Val::Err;
-                    }
-                    Val::F(self.arena.input(Input::Param(i as u32)))
-                } else {
-                    Val::F(self.arena.constant(p.value))
-                }
+    }
+
+    /// A species alone: its concentration at the node, or the cell's average.
+    fn species_value(&mut self, id: &Ident, i: usize, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        match scope {
+            Scope::Node => Val::F(self.arena.input(Input::Species(i as u32))),
+            Scope::Cell => Val::F(
+                self.arena
+                    .input(Input::Cell(CellRef::This, CellAttr::Species(i as u32))),
+            ),
+            Scope::Pair => self.scope_error(
+                id.span,
+                &format!("the species `{n}`"),
+                scope,
+                &format!("write `a.{n}` or `b.{n}`"),
+            ),
+            _ => self.scope_error(
+                id.span,
+                &format!("the species `{n}`"),
+                scope,
+                "concentrations are read in reactions (per node) and cell rules (per cell)",
+            ),
+        }
+    }
+
+    /// A kinetic coefficient alone: a number when it is uniform, the cell's expression in a
+    /// cell rule, else its value at the node or in the cell.
+    fn kinetic_value(&mut self, id: &Ident, i: usize, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        if matches!(scope, Scope::Node | Scope::Cell)
+            && self.kinetic_uniform.get(i).copied().flatten().is_some()
+        {
+            return Val::F(self.arena.constant(self.kinetic_uniform[i].unwrap()));
+        }
+        if scope == Scope::Cell && self.kinetic_expr.get(i).copied().flatten().is_some() {
+            return Val::F(self.kinetic_expr[i].unwrap());
+        }
+        match scope {
+            Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),
+            Scope::Cell => Val::F(
+                self.arena
+                    .input(Input::Cell(CellRef::This, CellAttr::Kinetic(i as u32))),
+            ),
+            Scope::Pair => self.scope_error(
+                id.span,
+                &format!("the kinetic coefficient `{n}`"),
+                scope,
+                &format!("write `a.{n}` or `b.{n}`"),
+            ),
+            _ => self.scope_error(
+                id.span,
+                &format!("the kinetic coefficient `{n}`"),
+                scope,
+                "kinetic coefficients are read in reactions and cell rules",
+            ),
+        }
+    }
+
+    /// A name the model does not declare: already reported, a cell attribute without its
+    /// cell, or unknown (with the closest declared name).
+    fn undeclared_name(&mut self, id: &Ident, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        if self.shadowed.iter().any(|s| s == n) {
+            return Val::Err;
+        }
+        if self.cell_attr_names.iter().any(|a| a == n) || BUILTIN_CELL_ATTRS.contains(&n) {
+            let who = if scope == Scope::Pair { "a" } else { "cell" };
+            self.report(
+                err("pm::unknown-name", format!("`{n}` is a cell attribute"))
+                    .at(id.span, "needs its cell")
+                    .help(format!("write `{who}.{n}`")),
+            );
+            return Val::Err;
+        }
+        let mut cands: Vec<&str> = self.names.keys().map(String::as_str).collect();
+        cands.extend(["pi", "t", "x", "y", "inside", "true", "false", "cell_count"]);
+        cands.sort_unstable();
+        let help = match did_you_mean(n, cands.iter().copied()) {
+            Some(c) => {
+                let what = match self.names.get(c).map(|x| x.0) {
+                    Some(NameKind::Species(_)) => "species ",
+                    Some(NameKind::Kinetic(_)) => "kinetic coefficient ",
+                    Some(NameKind::Param(_)) => "param ",
+                    Some(NameKind::CellType(_)) => "cell type ",
+                    _ => "",
+                };
+                Some(format!("did you mean the {what}`{c}`?"))
             }
-            Some(NameKind::CellType(i)) => Val::T(self.arena.constant(i as f64)),
-            Some(NameKind::Species(i)) => match scope {
-                Scope::Node => Val::F(self.arena.input(Input::Species(i as u32))),
-                Scope::Cell => Val::F(
-                    self.arena
-                        .input(Input::Cell(CellRef::This, CellAttr::Species(i as u32))),
-                ),
-                Scope::Pair => self.scope_error(
-                    id.span,
-                    &format!("the species `{n}`"),
-                    scope,
-                    &format!("write `a.{n}` or `b.{n}`"),
-                ),
-                _ => self.scope_error(
-                    id.span,
-                    &format!("the species `{n}`"),
-                    scope,
-                    "concentrations are read in reactions (per node) and cell rules (per cell)",
-                ),
-            },
-            Some(NameKind::Kinetic(i))
-                if matches!(scope, Scope::Node | Scope::Cell)
-                    && self.kinetic_uniform.get(i).copied().flatten().is_some() =>
-            {
-                Val::F(self.arena.constant(self.kinetic_uniform[i].unwrap()))
-            }
-            Some(NameKind::Kinetic(i))
-                if scope == Scope::Cell
-                    && self.kinetic_expr.get(i).copied().flatten().is_some() =>
-            {
-                Val::F(self.kinetic_expr[i].unwrap())
-            }
-            Some(NameKind::Kinetic(i)) => match scope {
-                Scope::Node => Val::F(self.arena.input(Input::Kinetic(i as u32))),
-                Scope::Cell => Val::F(
-                    self.arena
-                        .input(Input::Cell(CellRef::This, CellAttr::Kinetic(i as u32))),
-                ),
-                Scope::Pair => self.scope_error(
-                    id.span,
-                    &format!("the kinetic coefficient `{n}`"),
-                    scope,
-                    &format!("write `a.{n}` or `b.{n}`"),
-                ),
-                _ => self.scope_error(
-                    id.span,
-                    &format!("the kinetic coefficient `{n}`"),
-                    scope,
-                    "kinetic coefficients are read in reactions and cell rules",
-                ),
-            },
-            Some(NameKind::CellAttr(_)) => {
-                self.report(
-                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
-                        .at(id.span, "needs its cell")
-                        .help(format!("write `cell.{n}`")),
-                );
-                Val::Err
-            }
-            None if self.shadowed.iter().any(|s| s == n) => Val::Err,
-            None if self.cell_attr_names.iter().any(|a| a == n)
-                || BUILTIN_CELL_ATTRS.contains(&n) =>
-            {
-                let who = if scope == Scope::Pair { "a" } else { "cell" };
-                self.report(
-                    err("pm::unknown-name", format!("`{n}` is a cell attribute"))
-                        .at(id.span, "needs its cell")
-                        .help(format!("write `{who}.{n}`")),
-                );
-                Val::Err
+            None if FUNCTIONS.contains(&n) => {
+                Some(format!("`{n}` is a function: call it as `{n}(...)`"))
             }
             None => {
-                let mut cands: Vec<&str> = self.names.keys().map(String::as_str).collect();
-                cands.extend(["pi", "t", "x", "y", "inside", "true", "false", "cell_count"]);
-                cands.sort_unstable();
-                let help = match did_you_mean(n, cands.iter().copied()) {
-                    Some(c) => {
-                        let what = match self.names.get(c).map(|x| x.0) {
-                            Some(NameKind::Species(_)) => "species ",
-                            Some(NameKind::Kinetic(_)) => "kinetic coefficient ",
-                            Some(NameKind::Param(_)) => "param ",
-                            Some(NameKind::CellType(_)) => "cell type ",
-                            _ => "",
-                        };
-                        Some(format!("did you mean the {what}`{c}`?"))
-                    }
-                    None if FUNCTIONS.contains(&n) => {
-                        Some(format!("`{n}` is a function: call it as `{n}(...)`"))
-                    }
-                    None => Some(
-                        "declare it first (`param`, `species`, `kinetic`, or in `cell types`)"
-                            .into(),
-                    ),
-                };
-                self.report(
-                    err("pm::unknown-name", format!("unknown name `{n}`"))
-                        .at(id.span, "not declared")
-                        .help_opt(help),
-                );
-                Val::Err
+                Some("declare it first (`param`, `species`, `kinetic`, or in `cell types`)".into())
             }
-        }
+        };
+        self.report(
+            err("pm::unknown-name", format!("unknown name `{n}`"))
+                .at(id.span, "not declared")
+                .help_opt(help),
+        );
+        Val::Err
     }
 
     pub(super) fn cell_attr(&mut self, who: CellRef, field: &Ident, scope: Scope) -> Val {

@@ -3,7 +3,7 @@
 
 use super::state::{Checker, Scope, err, suggest};
 use crate::ir::model::*;
-use crate::lang::ast::{self, Ident, ItemKind, Span};
+use crate::lang::ast::{self, Ident, ItemKind, Setting, Span};
 use crate::text::short;
 
 impl Checker<'_> {
@@ -285,73 +285,10 @@ impl Checker<'_> {
             }
             None => None,
         };
-        let dt = time?.dt;
+        let t = time?;
+        let dt = t.dt;
         let chemistry_dt = match s.get("chemistry_dt") {
-            Some(set) => {
-                let v = self.const_setting(Some(set));
-                let c = self.positive(v, "`chemistry_dt`", "e.g. `chemistry_dt = 1e-3`")?;
-                let ratio = if c >= dt { c / dt } else { dt / c };
-                if (ratio - ratio.round()).abs() > 1e-9 * ratio {
-                    self.report(
-                        err(
-                            "pm::out-of-range",
-                            format!("chemistry_dt = {c} is neither a whole multiple nor a whole fraction of dt = {dt}"),
-                        )
-                        .at(set.value.span, "here")
-                        .help(format!(
-                            "the chemistry steps N times per mechanics step or once every N steps: e.g. `chemistry_dt = {}` or `{}`",
-                            dt * ratio.round().max(1.0),
-                            dt / ratio.round().max(1.0)
-                        )),
-                    );
-                    return None;
-                }
-                let n = ratio.round();
-                let max = crate::chemistry::stability::MAX_SUBSTEPS as f64;
-                if c < dt && n > max {
-                    self.report(
-                        err(
-                            "pm::out-of-range",
-                            format!(
-                                "chemistry_dt = {} would take {} chemistry steps per mechanics step, more than the {max} allowed",
-                                short(c),
-                                short(n)
-                            ),
-                        )
-                        .at(set.value.span, "here")
-                        .help(format!(
-                            "make the mechanics' dt smaller instead, or use a chemistry_dt of at least {}",
-                            short(dt / max)
-                        )),
-                    );
-                    return None;
-                }
-                // Frames must show the chemistry at their own time, not at its last step
-                // before: the chemistry's interval must divide the frames'.
-                let t = time?;
-                if c > dt && (n > t.every as f64 || t.every % n as u64 != 0) {
-                    self.report(
-                        err(
-                            "pm::conflict",
-                            format!(
-                                "chemistry_dt = {} (once every {} steps) does not divide the time between frames, {} steps of dt = {}: frames would show the chemistry of an earlier time",
-                                short(c),
-                                short(n),
-                                t.every,
-                                short(dt)
-                            ),
-                        )
-                        .at(set.value.span, "here")
-                        .help(format!(
-                            "use a chemistry_dt whose number of steps divides {}, e.g. `chemistry_dt = {}`",
-                            t.every,
-                            short(dt * crate::ir::model::largest_divisor_at_most(t.every, n as u64) as f64)
-                        )),
-                    );
-                    return None;
-                }
-                c
-            }
+            Some(set) => self.chemistry_dt(set, t)?,
             None => dt,
         };
         Some(Numerics {
@@ -364,5 +301,73 @@ impl Checker<'_> {
             velocity_outside,
             idw_radius,
         })
+    }
+
+    /// `chemistry_dt`: a whole multiple or fraction of the mechanics' dt, within the
+    /// sub-steps a step may take, and dividing the steps between frames.
+    fn chemistry_dt(&mut self, set: &Setting, t: &Time) -> Option<f64> {
+        let dt = t.dt;
+        let v = self.const_setting(Some(&set));
+        let c = self.positive(v, "`chemistry_dt`", "e.g. `chemistry_dt = 1e-3`")?;
+        let ratio = if c >= dt { c / dt } else { dt / c };
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!("chemistry_dt = {c} is neither a whole multiple nor a whole fraction of dt = {dt}"),
+                )
+                .at(set.value.span, "here")
+                .help(format!(
+                    "the chemistry steps N times per mechanics step or once every N steps: e.g. `chemistry_dt = {}` or `{}`",
+                    dt * ratio.round().max(1.0),
+                    dt / ratio.round().max(1.0)
+                )),
+            );
+            return None;
+        }
+        let n = ratio.round();
+        let max = crate::chemistry::stability::MAX_SUBSTEPS as f64;
+        if c < dt && n > max {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!(
+                        "chemistry_dt = {} would take {} chemistry steps per mechanics step, more than the {max} allowed",
+                        short(c),
+                        short(n)
+                    ),
+                )
+                .at(set.value.span, "here")
+                .help(format!(
+                    "make the mechanics' dt smaller instead, or use a chemistry_dt of at least {}",
+                    short(dt / max)
+                )),
+            );
+            return None;
+        }
+        // Frames must show the chemistry at their own time, not at its last step
+        // before: the chemistry's interval must divide the frames'.
+        if c > dt && (n > t.every as f64 || t.every % n as u64 != 0) {
+            self.report(
+                err(
+                    "pm::conflict",
+                    format!(
+                        "chemistry_dt = {} (once every {} steps) does not divide the time between frames, {} steps of dt = {}: frames would show the chemistry of an earlier time",
+                        short(c),
+                        short(n),
+                        t.every,
+                        short(dt)
+                    ),
+                )
+                .at(set.value.span, "here")
+                .help(format!(
+                    "use a chemistry_dt whose number of steps divides {}, e.g. `chemistry_dt = {}`",
+                    t.every,
+                    short(dt * crate::ir::model::largest_divisor_at_most(t.every, n as u64) as f64)
+                )),
+            );
+            return None;
+        }
+        Some(c)
     }
 }

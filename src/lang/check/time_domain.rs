@@ -2,8 +2,9 @@
 
 use super::state::{Checker, err};
 use crate::ir::model::*;
-use crate::lang::ast::{self, ItemKind, Span};
+use crate::lang::ast::{self, ItemKind, Setting, Span};
 use crate::text::{digits, plural, short};
+use std::collections::HashMap;
 
 /// A grid spacing close to `h` that divides `width` into a whole number of cells and is short
 /// to write (0.3125 rather than 0.30303...), with that number of cells.
@@ -90,6 +91,25 @@ impl Checker<'_> {
             "the time step `dt`",
             "use a small positive time step, e.g. `dt = 1e-4`",
         )?;
+        let steps = self.steps(&s, item.head, dt, &suggested)?;
+        let (frames, every) = self.frames(&s, output, steps)?;
+        Some(Time {
+            dt,
+            end: steps as f64 * dt,
+            steps,
+            frames,
+            every,
+        })
+    }
+
+    /// The number of steps: `steps`, or `end` when it is a whole number of steps dt.
+    fn steps(
+        &mut self,
+        s: &HashMap<String, &Setting>,
+        head: Span,
+        dt: f64,
+        suggested: &[String],
+    ) -> Option<u64> {
         let end = self.const_setting(s.get("end"));
         let steps_v = self.const_setting(s.get("steps"));
         let steps = match (end, steps_v) {
@@ -155,12 +175,23 @@ impl Checker<'_> {
                         "pm::missing-setting",
                         "`time` gives neither `end` nor `steps`",
                     )
-                    .at(item.head, "in this block")
+                    .at(head, "in this block")
                     .help("add e.g. `end = 10`"),
                 );
                 return None;
             }
         };
+        Some(steps)
+    }
+
+    /// The frames and the steps between them, from `time.frames` or `output.every`, or both
+    /// when they agree; 100 frames when they divide the steps, else 1.
+    fn frames(
+        &mut self,
+        s: &HashMap<String, &Setting>,
+        output: Option<&ast::Item>,
+        steps: u64,
+    ) -> Option<(u64, u64)> {
         let frames = s.get("frames").and_then(|_| {
             let v = self.const_setting(s.get("frames"));
             self.whole(v, "`frames`")
@@ -246,13 +277,7 @@ impl Checker<'_> {
                 (f, steps / f)
             }
         };
-        Some(Time {
-            dt,
-            end: steps as f64 * dt,
-            steps,
-            frames,
-            every,
-        })
+        Some((frames, every))
     }
 
     pub(super) fn domain(&mut self, item: Option<&ast::Item>) -> Option<Domain> {
@@ -267,72 +292,11 @@ impl Checker<'_> {
         let ItemKind::Domain { ranges, settings } = &item.kind else {
             return None;
         };
-        let mut xr = None;
-        let mut yr = None;
-        for r in ranges {
-            let slot = match r.key.name.as_str() {
-                "x" => &mut xr,
-                "y" => &mut yr,
-                other => {
-                    let d = err(
-                        "pm::unknown-setting",
-                        format!("`{other}` is not a range of `domain`"),
-                    )
-                    .at(r.key.span, "unknown range")
-                    .help("the domain has the ranges `x = lo .. hi` and `y = lo .. hi`");
-                    self.report(d);
-                    continue;
-                }
-            };
-            if slot.is_some() {
-                self.report(
-                    err(
-                        "pm::duplicate-setting",
-                        format!("the `{}` range is given twice", r.key.name),
-                    )
-                    .at(r.key.span, "given again here"),
-                );
-                continue;
-            }
-            *slot = Some(r);
-        }
+        let (xr, yr) = self.domain_ranges(ranges);
         let s = self.settings(settings, &["dx", "dy"], "domain");
         let suggested = std::mem::take(&mut self.suggested);
-        let range =
-            |cx: &mut Self, r: Option<&ast::RangeSetting>, axis: &str| -> Option<(f64, f64)> {
-                let Some(r) = r else {
-                    cx.report(
-                        err(
-                            "pm::missing-setting",
-                            format!("`domain` does not give the {axis} range"),
-                        )
-                        .at(item.head, "in this block")
-                        .help(format!("add e.g. `{axis} = -15 .. 15`")),
-                    );
-                    return None;
-                };
-                let lo = cx.const_expr(&r.lo, "a domain bound");
-                let hi = cx.const_expr(&r.hi, "a domain bound");
-                let (lo, hi) = (lo?, hi?);
-                if hi <= lo {
-                    cx.report(
-                        err(
-                            "pm::out-of-range",
-                            format!("the {axis} range {lo} .. {hi} is empty"),
-                        )
-                        .at(r.span, "the upper bound must exceed the lower")
-                        .help(format!(
-                            "write it as `{axis} = {} .. {}`",
-                            lo.min(hi),
-                            lo.max(hi).max(lo.min(hi) + 1.0)
-                        )),
-                    );
-                    return None;
-                }
-                Some((lo, hi))
-            };
-        let x = range(self, xr, "x");
-        let y = range(self, yr, "y");
+        let x = self.axis_range(xr, "x", item.head);
+        let y = self.axis_range(yr, "y", item.head);
         if s.get("dx").is_none() && !suggested.iter().any(|k| k == "dx") {
             self.report(
                 err(
@@ -362,67 +326,18 @@ impl Checker<'_> {
         };
         let (x, y, dx, dy) = (x?, y?, dx?, dy?);
         let dy_given = s.contains_key("dy");
-        let count = |cx: &mut Self,
-                     (lo, hi): (f64, f64),
-                     h: f64,
-                     axis: &str,
-                     name: &str,
-                     span: Span|
-         -> Option<usize> {
-            let w = hi - lo;
-            let n = w / h;
-            let r = n.round();
-            if (n - r).abs() > 1e-6 * r.max(1.0) || r < 1.0 {
-                let (good, cells) = nice_spacing(w, h);
-                let shared = if axis == "height" && !dy_given {
-                    " (`dy` is `dx` when not given)"
-                } else {
-                    ""
-                };
-                let (is, it) = if axis.contains(" and ") {
-                    ("are", "each is")
-                } else {
-                    ("is", "it is")
-                };
-                cx.report(
-                    err(
-                        "pm::out-of-range",
-                        format!(
-                            "the domain's {axis} {} {is} not a whole number of grid spacings {name} = {}{shared}: {it} {}",
-                            short(w),
-                            short(h),
-                            plural(digits(n, 6), "spacing")
-                        ),
-                    )
-                    .at(span, "does not divide the domain")
-                    .help(format!(
-                        "use e.g. `{name} = {}` ({}), or change the domain",
-                        short(good),
-                        plural(cells, "spacing")
-                    )),
-                );
-                return None;
-            }
-            Some(r as usize + 1)
-        };
         let dx_span = s.get("dx").map(|s| s.value.span).unwrap_or(item.head);
         let dy_span = s.get("dy").map(|s| s.value.span).unwrap_or(dx_span);
         // Without `dy`, a width and a height that dx fails alike are one mistake, reported once
         // for both.
         let same = !dy_given && ((x.1 - x.0) - (y.1 - y.0)).abs() <= 1e-12 * (x.1 - x.0).abs();
         let x_axis = if same { "width and height" } else { "width" };
-        let nx = count(self, x, dx, x_axis, "dx", dx_span);
+        let nx = self.grid_nodes(x, dx, (x_axis, "dx"), dx_span, dy_given);
         let ny = if nx.is_none() && same {
             None
         } else {
-            count(
-                self,
-                y,
-                dy,
-                "height",
-                if dy_given { "dy" } else { "dx" },
-                dy_span,
-            )
+            let name = if dy_given { "dy" } else { "dx" };
+            self.grid_nodes(y, dy, ("height", name), dy_span, dy_given)
         };
         let (Some(nx), Some(ny)) = (nx, ny) else {
             return None;
@@ -448,5 +363,128 @@ impl Checker<'_> {
             nx,
             ny,
         })
+    }
+
+    /// The `x` and `y` ranges of the domain, each given once.
+    fn domain_ranges<'r>(
+        &mut self,
+        ranges: &'r [ast::RangeSetting],
+    ) -> (Option<&'r ast::RangeSetting>, Option<&'r ast::RangeSetting>) {
+        let mut xr = None;
+        let mut yr = None;
+        for r in ranges {
+            let slot = match r.key.name.as_str() {
+                "x" => &mut xr,
+                "y" => &mut yr,
+                other => {
+                    let d = err(
+                        "pm::unknown-setting",
+                        format!("`{other}` is not a range of `domain`"),
+                    )
+                    .at(r.key.span, "unknown range")
+                    .help("the domain has the ranges `x = lo .. hi` and `y = lo .. hi`");
+                    self.report(d);
+                    continue;
+                }
+            };
+            if slot.is_some() {
+                self.report(
+                    err(
+                        "pm::duplicate-setting",
+                        format!("the `{}` range is given twice", r.key.name),
+                    )
+                    .at(r.key.span, "given again here"),
+                );
+                continue;
+            }
+            *slot = Some(r);
+        }
+        (xr, yr)
+    }
+
+    /// One range of the domain, `lo .. hi` with lo below hi.
+    fn axis_range(
+        &mut self,
+        r: Option<&ast::RangeSetting>,
+        axis: &str,
+        head: Span,
+    ) -> Option<(f64, f64)> {
+        let Some(r) = r else {
+            self.report(
+                err(
+                    "pm::missing-setting",
+                    format!("`domain` does not give the {axis} range"),
+                )
+                .at(head, "in this block")
+                .help(format!("add e.g. `{axis} = -15 .. 15`")),
+            );
+            return None;
+        };
+        let lo = self.const_expr(&r.lo, "a domain bound");
+        let hi = self.const_expr(&r.hi, "a domain bound");
+        let (lo, hi) = (lo?, hi?);
+        if hi <= lo {
+            self.report(
+                err(
+                    "pm::out-of-range",
+                    format!("the {axis} range {lo} .. {hi} is empty"),
+                )
+                .at(r.span, "the upper bound must exceed the lower")
+                .help(format!(
+                    "write it as `{axis} = {} .. {}`",
+                    lo.min(hi),
+                    lo.max(hi).max(lo.min(hi) + 1.0)
+                )),
+            );
+            return None;
+        }
+        Some((lo, hi))
+    }
+
+    /// The grid nodes along one side, `(lo, hi)`, when the spacing `h` divides it; `axis` and
+    /// `name` say which side and spacing (`("width", "dx")`).
+    fn grid_nodes(
+        &mut self,
+        (lo, hi): (f64, f64),
+        h: f64,
+        (axis, name): (&str, &str),
+        span: Span,
+        dy_given: bool,
+    ) -> Option<usize> {
+        let w = hi - lo;
+        let n = w / h;
+        let r = n.round();
+        if (n - r).abs() > 1e-6 * r.max(1.0) || r < 1.0 {
+            let (good, cells) = nice_spacing(w, h);
+            let shared = if axis == "height" && !dy_given {
+                " (`dy` is `dx` when not given)"
+            } else {
+                ""
+            };
+            let (is, it) = if axis.contains(" and ") {
+                ("are", "each is")
+            } else {
+                ("is", "it is")
+            };
+            self.report(
+                    err(
+                        "pm::out-of-range",
+                        format!(
+                            "the domain's {axis} {} {is} not a whole number of grid spacings {name} = {}{shared}: {it} {}",
+                            short(w),
+                            short(h),
+                            plural(digits(n, 6), "spacing")
+                        ),
+                    )
+                    .at(span, "does not divide the domain")
+                    .help(format!(
+                        "use e.g. `{name} = {}` ({}), or change the domain",
+                        short(good),
+                        plural(cells, "spacing")
+                    )),
+                );
+            return None;
+        }
+        Some(r as usize + 1)
     }
 }
