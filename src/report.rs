@@ -244,9 +244,34 @@ fn text(source: &str, span: crate::lang::ast::Span) -> String {
     }
 }
 
-/// The summary `polymorph check` prints.
+/// The summary `polymorph check` prints, and whether the model is stable.
 pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool) {
     let mut o = String::new();
+    write_setup(&mut o, ir, display_path);
+    for k in &ir.kinetics {
+        let _ = writeln!(o, "kinetic    {}: {}", k.name, coef_text(ir, k, source));
+    }
+    for s in &ir.species {
+        write_species(&mut o, ir, s, source);
+    }
+    write_rules_and_output(&mut o, ir, source);
+    let mut stable = write_stability(&mut o, ir);
+    if !matches!(ir.tissue, Tissue::None) {
+        stable &= write_mechanics(&mut o, ir);
+    }
+    let (grid, tissue, per_vertex) = memory_estimate(ir);
+    let _ = writeln!(
+        o,
+        "memory     about {} at the start (grid {}, tissue {}), plus {per_vertex} B per vertex as the tissue grows",
+        fmt_bytes(grid + tissue),
+        fmt_bytes(grid),
+        fmt_bytes(tissue)
+    );
+    (o, stable)
+}
+
+/// The model, its params, time, grid, tissue, cell types and cell attributes.
+fn write_setup(o: &mut String, ir: &ModelIr, display_path: &str) {
     let _ = writeln!(o, "model      {} ({display_path})", ir.name);
     if !ir.params.is_empty() {
         let ps: Vec<String> = ir
@@ -324,56 +349,59 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
         })
         .collect();
     let _ = writeln!(o, "cells      {}", attrs.join("; "));
-    for k in &ir.kinetics {
-        let _ = writeln!(o, "kinetic    {}: {}", k.name, coef_text(ir, k, source));
+}
+
+/// One species: its coefficients, boundaries and reaction.
+fn write_species(o: &mut String, ir: &ModelIr, s: &Species, source: &str) {
+    let _ = writeln!(o, "species    {}", s.name);
+    let _ = writeln!(
+        o,
+        "  diffusivity  {}",
+        coef_text(ir, &s.diffusivity, source)
+    );
+    if s.anisotropy != 1.0 {
+        let _ = writeln!(o, "  anisotropy   {}", s.anisotropy);
     }
-    for s in &ir.species {
-        let _ = writeln!(o, "species    {}", s.name);
-        let _ = writeln!(
-            o,
-            "  diffusivity  {}",
-            coef_text(ir, &s.diffusivity, source)
-        );
-        if s.anisotropy != 1.0 {
-            let _ = writeln!(o, "  anisotropy   {}", s.anisotropy);
+    let bounds: Vec<String> = Side::ALL
+        .iter()
+        .zip(&s.boundaries)
+        .filter(|(_, b)| **b != Boundary::ZeroFlux)
+        .map(|(side, b)| match b {
+            Boundary::Dirichlet(h) => match ir.arena.as_const(*h) {
+                Some(v) => format!("{} dirichlet({v})", side.name()),
+                None => format!("{} dirichlet(expression)", side.name()),
+            },
+            Boundary::Neumann(h) => match ir.arena.as_const(*h) {
+                Some(v) => format!("{} neumann({v})", side.name()),
+                None => format!("{} neumann(expression)", side.name()),
+            },
+            Boundary::ZeroFlux => unreachable!(),
+        })
+        .collect();
+    let _ = writeln!(
+        o,
+        "  boundaries   {}",
+        if bounds.is_empty() {
+            "zero flux on all sides".into()
+        } else {
+            format!("{}; zero flux elsewhere", bounds.join(", "))
         }
-        let bounds: Vec<String> = Side::ALL
-            .iter()
-            .zip(&s.boundaries)
-            .filter(|(_, b)| **b != Boundary::ZeroFlux)
-            .map(|(side, b)| match b {
-                Boundary::Dirichlet(h) => match ir.arena.as_const(*h) {
-                    Some(v) => format!("{} dirichlet({v})", side.name()),
-                    None => format!("{} dirichlet(expression)", side.name()),
-                },
-                Boundary::Neumann(h) => match ir.arena.as_const(*h) {
-                    Some(v) => format!("{} neumann({v})", side.name()),
-                    None => format!("{} neumann(expression)", side.name()),
-                },
-                Boundary::ZeroFlux => unreachable!(),
-            })
-            .collect();
-        let _ = writeln!(
-            o,
-            "  boundaries   {}",
-            if bounds.is_empty() {
-                "zero flux on all sides".into()
-            } else {
-                format!("{}; zero flux elsewhere", bounds.join(", "))
-            }
-        );
-        if s.advection {
-            let _ = writeln!(o, "  advection    on");
+    );
+    if s.advection {
+        let _ = writeln!(o, "  advection    on");
+    }
+    match s.reaction_span {
+        Some(sp) => {
+            let _ = writeln!(o, "  reaction     {}", text(source, sp));
         }
-        match s.reaction_span {
-            Some(sp) => {
-                let _ = writeln!(o, "  reaction     {}", text(source, sp));
-            }
-            None => {
-                let _ = writeln!(o, "  reaction     none");
-            }
+        None => {
+            let _ = writeln!(o, "  reaction     none");
         }
     }
+}
+
+/// The rules, contact rules, events and output fields.
+fn write_rules_and_output(o: &mut String, ir: &ModelIr, source: &str) {
     for (k, r) in &ir.cell_rules {
         let _ = writeln!(o, "rule       {} = {}", k.name(), text(source, r.span));
     }
@@ -411,7 +439,11 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
             fields(&ir.output.cells)
         )
     };
+}
 
+/// The numerics and each species' stability numbers with the verdict; whether they are
+/// stable (or sub-stepped).
+fn write_stability(o: &mut String, ir: &ModelIr) -> bool {
     let n = &ir.numerics;
     let stab = stability(ir);
     let mut stable = true;
@@ -421,103 +453,11 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
             DiffusionScheme::Lod => "LOD (implicit, stable for any dt)",
             DiffusionScheme::Adi => "ADI (implicit, stable for any dt)",
         };
-        // The numerics in the model's own words, so a `numerics` block's effect is visible.
-        let mut words = format!(
-            "numerics   diffusion = {}, diffusion_form = {}, reaction = {}, chemistry_dt = {}, substep = {}",
-            n.diffusion.word(),
-            n.diffusion_form.word(),
-            n.reaction.word(),
-            n.chemistry_dt,
-            if n.substep { "on" } else { "off" }
-        );
-        if ir.species.iter().any(|s| s.advection) {
-            let _ = write!(
-                words,
-                ", advection = {}, velocity_outside = {}",
-                n.advection.word(),
-                n.velocity_outside.word()
-            );
-            match (n.velocity_outside, n.idw_radius) {
-                (VelocityOutside::Idw, Some(r)) => {
-                    let _ = write!(words, ", idw_radius = {r}");
-                }
-                (VelocityOutside::Idw, None) => {
-                    let _ = write!(
-                        words,
-                        ", idw_radius = {} (default: 4 sqrt(mean max_area))",
-                        sig3(ir.idw_radius())
-                    );
-                }
-                _ => {}
-            }
-        }
+        let words = numerics_words(ir);
         let _ = writeln!(o, "{words}");
         let _ = writeln!(o, "stability  {scheme}, chemistry dt = {}", n.chemistry_dt);
         for s in &stab {
-            let cap = if s.d_max_bounded {
-                "at the cap"
-            } else {
-                "at the one-in-a-million draw"
-            };
-            let dline = if s.d_max > s.d_typical {
-                format!(
-                    "diffusion number D dt (1/dx^2 + alpha/dy^2) = {} at D = {}, {} {cap} D = {}",
-                    sig3(s.diffusion_typical),
-                    sig3(s.d_typical),
-                    sig3(s.diffusion_max),
-                    sig3(s.d_max)
-                )
-            } else {
-                format!(
-                    "diffusion number D dt (1/dx^2 + alpha/dy^2) = {} at D = {}",
-                    sig3(s.diffusion_max),
-                    sig3(s.d_max)
-                )
-            };
-            let limit = if n.diffusion == DiffusionScheme::Explicit {
-                format!("limit {DIFFUSION_LIMIT}")
-            } else {
-                "no limit".into()
-            };
-            let _ = writeln!(
-                o,
-                "  {:<10} {dline}; {limit}: {}",
-                s.species,
-                if s.diffusion_ok { "ok" } else { "UNSTABLE" }
-            );
-            let dlimit = if n.reaction == ReactionScheme::Explicit {
-                format!("limit {DECAY_LIMIT}")
-            } else {
-                "exponential update, no limit".into()
-            };
-            let _ = writeln!(
-                o,
-                "  {:<10} decay number k dt = {} (largest decay rate k = {}); {dlimit}: {}",
-                "",
-                sig3(s.decay_number),
-                sig3(s.decay_rate),
-                if s.decay_ok { "ok" } else { "UNSTABLE" }
-            );
-            stable &= s.diffusion_ok && s.decay_ok;
-            // Both act in one forward-Euler update: their numbers over their limits add up
-            // (chemistry::stability). Shown only when that alone breaks the step.
-            if n.diffusion == DiffusionScheme::Explicit
-                && n.reaction == ReactionScheme::Explicit
-                && s.diffusion_ok
-                && s.decay_ok
-            {
-                let combined = s.diffusion_max / DIFFUSION_LIMIT + s.decay_number / DECAY_LIMIT;
-                if combined > 1.0 {
-                    let _ = writeln!(
-                        o,
-                        "  {:<10} diffusion number / {DIFFUSION_LIMIT} + decay number / \
-                         {DECAY_LIMIT} = {}; limit 1: UNSTABLE",
-                        "",
-                        sig3(combined)
-                    );
-                    stable = false;
-                }
-            }
+            stable &= write_species_stability(o, n, s);
         }
         if ir.species.iter().any(|s| s.advection) {
             let _ = writeln!(
@@ -535,58 +475,158 @@ pub fn summary(ir: &ModelIr, source: &str, display_path: &str) -> (String, bool)
         };
         let _ = writeln!(o, "  verdict    {verdict}");
     }
-    if !matches!(ir.tissue, Tissue::None) {
-        // The constants the model changes; wall_stiffness defaults to repulsion_stiffness.
-        let kr = ir.mechanics.get("repulsion_stiffness");
-        let changed: Vec<String> = MECHANICS
-            .iter()
-            .filter_map(|&(name, default, _, _)| {
-                let v = ir.mechanics.get(name);
-                let default = if name == "wall_stiffness" {
-                    kr
-                } else {
-                    default
-                };
-                (v != default).then(|| format!("{name} = {v}"))
-            })
-            .collect();
-        let _ = writeln!(
-            o,
-            "mechanics  {}",
-            if changed.is_empty() {
-                "every constant at its default (language.md §3.12)".to_string()
-            } else {
-                format!(
-                    "{}; every other constant at its default",
-                    changed.join(", ")
-                )
-            }
+    stable
+}
+
+/// The numerics in the model's own words, so a `numerics` block's effect is visible.
+fn numerics_words(ir: &ModelIr) -> String {
+    let n = &ir.numerics;
+    let mut words = format!(
+        "numerics   diffusion = {}, diffusion_form = {}, reaction = {}, chemistry_dt = {}, substep = {}",
+        n.diffusion.word(),
+        n.diffusion_form.word(),
+        n.reaction.word(),
+        n.chemistry_dt,
+        if n.substep { "on" } else { "off" }
+    );
+    if ir.species.iter().any(|s| s.advection) {
+        let _ = write!(
+            words,
+            ", advection = {}, velocity_outside = {}",
+            n.advection.word(),
+            n.velocity_outside.word()
         );
-        let mp = crate::mechanics::MechParams::from_model(&ir.mechanics);
-        let (number, ok) = mp.stability_number(ir.time.dt);
-        let _ = writeln!(
-            o,
-            "mechanics  contact number 2 dt sqrt(max(kr, kd)) = {}; limit {}: {}",
-            sig3(number),
-            crate::mechanics::params::MECHANICS_LIMIT,
-            if ok {
-                "ok".to_string()
-            } else {
-                format!(
-                    "UNSTABLE: reduce dt to at most {} (the stiff contact springs need it)",
-                    sig3(mp.stable_dt())
-                )
+        match (n.velocity_outside, n.idw_radius) {
+            (VelocityOutside::Idw, Some(r)) => {
+                let _ = write!(words, ", idw_radius = {r}");
             }
-        );
-        stable &= ok;
+            (VelocityOutside::Idw, None) => {
+                let _ = write!(
+                    words,
+                    ", idw_radius = {} (default: 4 sqrt(mean max_area))",
+                    sig3(ir.idw_radius())
+                );
+            }
+            _ => {}
+        }
     }
-    let (grid, tissue, per_vertex) = memory_estimate(ir);
+    words
+}
+
+/// One species' diffusion and decay numbers against their limits; whether both hold, and
+/// together too.
+fn write_species_stability(o: &mut String, n: &Numerics, s: &SpeciesStability) -> bool {
+    let cap = if s.d_max_bounded {
+        "at the cap"
+    } else {
+        "at the one-in-a-million draw"
+    };
+    let dline = if s.d_max > s.d_typical {
+        format!(
+            "diffusion number D dt (1/dx^2 + alpha/dy^2) = {} at D = {}, {} {cap} D = {}",
+            sig3(s.diffusion_typical),
+            sig3(s.d_typical),
+            sig3(s.diffusion_max),
+            sig3(s.d_max)
+        )
+    } else {
+        format!(
+            "diffusion number D dt (1/dx^2 + alpha/dy^2) = {} at D = {}",
+            sig3(s.diffusion_max),
+            sig3(s.d_max)
+        )
+    };
+    let limit = if n.diffusion == DiffusionScheme::Explicit {
+        format!("limit {DIFFUSION_LIMIT}")
+    } else {
+        "no limit".into()
+    };
     let _ = writeln!(
         o,
-        "memory     about {} at the start (grid {}, tissue {}), plus {per_vertex} B per vertex as the tissue grows",
-        fmt_bytes(grid + tissue),
-        fmt_bytes(grid),
-        fmt_bytes(tissue)
+        "  {:<10} {dline}; {limit}: {}",
+        s.species,
+        if s.diffusion_ok { "ok" } else { "UNSTABLE" }
     );
-    (o, stable)
+    let dlimit = if n.reaction == ReactionScheme::Explicit {
+        format!("limit {DECAY_LIMIT}")
+    } else {
+        "exponential update, no limit".into()
+    };
+    let _ = writeln!(
+        o,
+        "  {:<10} decay number k dt = {} (largest decay rate k = {}); {dlimit}: {}",
+        "",
+        sig3(s.decay_number),
+        sig3(s.decay_rate),
+        if s.decay_ok { "ok" } else { "UNSTABLE" }
+    );
+    let mut stable = s.diffusion_ok && s.decay_ok;
+    // Both act in one forward-Euler update: their numbers over their limits add up
+    // (chemistry::stability). Shown only when that alone breaks the step.
+    if n.diffusion == DiffusionScheme::Explicit
+        && n.reaction == ReactionScheme::Explicit
+        && s.diffusion_ok
+        && s.decay_ok
+    {
+        let combined = s.diffusion_max / DIFFUSION_LIMIT + s.decay_number / DECAY_LIMIT;
+        if combined > 1.0 {
+            let _ = writeln!(
+                o,
+                "  {:<10} diffusion number / {DIFFUSION_LIMIT} + decay number / \
+                 {DECAY_LIMIT} = {}; limit 1: UNSTABLE",
+                "",
+                sig3(combined)
+            );
+            stable = false;
+        }
+    }
+    stable
+}
+
+/// The mechanics constants the model changes and the contact springs' stability; whether
+/// they are stable.
+fn write_mechanics(o: &mut String, ir: &ModelIr) -> bool {
+    // The constants the model changes; wall_stiffness defaults to repulsion_stiffness.
+    let kr = ir.mechanics.get("repulsion_stiffness");
+    let changed: Vec<String> = MECHANICS
+        .iter()
+        .filter_map(|&(name, default, _, _)| {
+            let v = ir.mechanics.get(name);
+            let default = if name == "wall_stiffness" {
+                kr
+            } else {
+                default
+            };
+            (v != default).then(|| format!("{name} = {v}"))
+        })
+        .collect();
+    let _ = writeln!(
+        o,
+        "mechanics  {}",
+        if changed.is_empty() {
+            "every constant at its default (language.md §3.12)".to_string()
+        } else {
+            format!(
+                "{}; every other constant at its default",
+                changed.join(", ")
+            )
+        }
+    );
+    let mp = crate::mechanics::MechParams::from_model(&ir.mechanics);
+    let (number, ok) = mp.stability_number(ir.time.dt);
+    let _ = writeln!(
+        o,
+        "mechanics  contact number 2 dt sqrt(max(kr, kd)) = {}; limit {}: {}",
+        sig3(number),
+        crate::mechanics::params::MECHANICS_LIMIT,
+        if ok {
+            "ok".to_string()
+        } else {
+            format!(
+                "UNSTABLE: reduce dt to at most {} (the stiff contact springs need it)",
+                sig3(mp.stable_dt())
+            )
+        }
+    );
+    ok
 }

@@ -89,6 +89,26 @@ fn cell_value(ir: &ModelIr, v: &CellValue) -> String {
 
 pub fn dump(ir: &ModelIr) -> String {
     let mut o = String::new();
+    dump_setup(&mut o, ir);
+    for s in &ir.species {
+        dump_species(&mut o, ir, s);
+    }
+    dump_rules(&mut o, ir);
+    dump_constants(&mut o, ir);
+    for e in &ir.events {
+        dump_event(&mut o, ir, e);
+    }
+    let _ = writeln!(
+        o,
+        "output cells=[{}] grid=[{}]",
+        ir.output.cells.join(", "),
+        ir.output.grid.join(", ")
+    );
+    o
+}
+
+/// The model, its params, time, domain, tissue, cell types, cell attributes and kinetics.
+fn dump_setup(o: &mut String, ir: &ModelIr) {
     let _ = writeln!(o, "model {}", ir.name);
     for p in &ir.params {
         let _ = writeln!(
@@ -155,52 +175,58 @@ pub fn dump(ir: &ModelIr) -> String {
             k.outside
         );
     }
-    for s in &ir.species {
-        let _ = writeln!(o, "species {}", s.name);
-        let _ = writeln!(
-            o,
-            "  diffusivity: inside {}; outside {:?}",
-            cell_value(ir, &s.diffusivity.inside),
-            s.diffusivity.outside
-        );
-        let _ = writeln!(
-            o,
-            "  anisotropy {:?}; advection {}",
-            s.anisotropy,
-            if s.advection { "on" } else { "off" }
-        );
-        for (side, b) in Side::ALL.iter().zip(&s.boundaries) {
-            match b {
-                Boundary::ZeroFlux => {}
-                Boundary::Dirichlet(h) => {
-                    let _ = write!(
-                        o,
-                        "  boundary {} dirichlet\n{}",
-                        side.name(),
-                        expressions(ir, &[("value".into(), *h)])
-                    );
-                }
-                Boundary::Neumann(h) => {
-                    let _ = write!(
-                        o,
-                        "  boundary {} neumann\n{}",
-                        side.name(),
-                        expressions(ir, &[("value".into(), *h)])
-                    );
-                }
+}
+
+/// One species: its diffusivity, boundaries, initial value and reaction.
+fn dump_species(o: &mut String, ir: &ModelIr, s: &Species) {
+    let _ = writeln!(o, "species {}", s.name);
+    let _ = writeln!(
+        o,
+        "  diffusivity: inside {}; outside {:?}",
+        cell_value(ir, &s.diffusivity.inside),
+        s.diffusivity.outside
+    );
+    let _ = writeln!(
+        o,
+        "  anisotropy {:?}; advection {}",
+        s.anisotropy,
+        if s.advection { "on" } else { "off" }
+    );
+    for (side, b) in Side::ALL.iter().zip(&s.boundaries) {
+        match b {
+            Boundary::ZeroFlux => {}
+            Boundary::Dirichlet(h) => {
+                let _ = write!(
+                    o,
+                    "  boundary {} dirichlet\n{}",
+                    side.name(),
+                    expressions(ir, &[("value".into(), *h)])
+                );
+            }
+            Boundary::Neumann(h) => {
+                let _ = write!(
+                    o,
+                    "  boundary {} neumann\n{}",
+                    side.name(),
+                    expressions(ir, &[("value".into(), *h)])
+                );
             }
         }
-        let _ = write!(
-            o,
-            "  initial\n{}",
-            expressions(ir, &[("initial".into(), s.initial)])
-        );
-        let _ = write!(
-            o,
-            "  reaction\n{}",
-            expressions(ir, &[("reaction".into(), s.reaction)])
-        );
     }
+    let _ = write!(
+        o,
+        "  initial\n{}",
+        expressions(ir, &[("initial".into(), s.initial)])
+    );
+    let _ = write!(
+        o,
+        "  reaction\n{}",
+        expressions(ir, &[("reaction".into(), s.reaction)])
+    );
+}
+
+/// The cell rules and contact rules, each block's expressions together.
+fn dump_rules(o: &mut String, ir: &ModelIr) {
     if !ir.cell_rules.is_empty() {
         let mut roots = Vec::new();
         for (k, r) in &ir.cell_rules {
@@ -222,6 +248,10 @@ pub fn dump(ir: &ModelIr) -> String {
             .collect();
         let _ = write!(o, "contact\n{}", expressions(ir, &roots));
     }
+}
+
+/// The mechanics constants that differ from their defaults, and the numerics.
+fn dump_constants(o: &mut String, ir: &ModelIr) {
     let defaults: Vec<String> = ir
         .mechanics
         .values
@@ -255,48 +285,43 @@ pub fn dump(ir: &ModelIr) -> String {
         n.idw_radius
             .map_or_else(|| "default".to_string(), |r| format!("{r:?}"))
     );
-    for e in &ir.events {
-        match &e.trigger {
-            Trigger::At(t) => {
-                let _ = writeln!(o, "event {} at {t:?}", e.name);
+}
+
+/// One event: its trigger and its actions.
+fn dump_event(o: &mut String, ir: &ModelIr, e: &Event) {
+    match &e.trigger {
+        Trigger::At(t) => {
+            let _ = writeln!(o, "event {} at {t:?}", e.name);
+        }
+        Trigger::When(h) => {
+            let _ = write!(
+                o,
+                "event {} when\n{}",
+                e.name,
+                expressions(ir, &[("condition".into(), *h)])
+            );
+        }
+    }
+    for a in &e.actions {
+        match a {
+            Action::Remove(None) => {
+                let _ = writeln!(o, "  remove all cells");
             }
-            Trigger::When(h) => {
+            Action::Remove(Some(h)) => {
                 let _ = write!(
                     o,
-                    "event {} when\n{}",
-                    e.name,
+                    "  remove cells where\n{}",
                     expressions(ir, &[("condition".into(), *h)])
                 );
             }
-        }
-        for a in &e.actions {
-            match a {
-                Action::Remove(None) => {
-                    let _ = writeln!(o, "  remove all cells");
-                }
-                Action::Remove(Some(h)) => {
-                    let _ = write!(
-                        o,
-                        "  remove cells where\n{}",
-                        expressions(ir, &[("condition".into(), *h)])
-                    );
-                }
-                Action::Set { param, value } => {
-                    let _ = write!(
-                        o,
-                        "  set {}\n{}",
-                        ir.params[*param as usize].name,
-                        expressions(ir, &[("value".into(), *value)])
-                    );
-                }
+            Action::Set { param, value } => {
+                let _ = write!(
+                    o,
+                    "  set {}\n{}",
+                    ir.params[*param as usize].name,
+                    expressions(ir, &[("value".into(), *value)])
+                );
             }
         }
     }
-    let _ = writeln!(
-        o,
-        "output cells=[{}] grid=[{}]",
-        ir.output.cells.join(", "),
-        ir.output.grid.join(", ")
-    );
-    o
 }
