@@ -2,11 +2,13 @@
 //! values, and lowers the syntax tree to the typed [`ModelIr`]. It reports every problem it
 //! finds (not just the first) and never panics, whatever the input.
 //!
-//! Each file adds the methods of one concern to [`state::Checker`]: the blocks (`time_domain`,
-//! `tissue`, `cells`, `species`, `rules`, `events`, `output`, `mechanics`), the declarations
-//! (`declare`, `params`), the values of settings and distributions, and the lowering of
-//! expressions (`expr`, `names`, `ops`, `calls`, `fold`). [`Checker::model`] below runs the
-//! passes in order.
+//! Each file adds the methods of one concern to the `Checker` of `state.rs`: the blocks
+//! (`time_domain`, `tissue`, `cells` with `kinetic`, `species` with `numerics`, `rules` with
+//! `contact`, `events`, `output`, `mechanics`), the declarations (`declare`, `params`), the
+//! values of settings and distributions (`settings`, `distributions`), and the lowering of
+//! expressions (`expr`, `names`, `ops`, `calls`, `fold`). `Checker::model` below runs the
+//! passes in order. The files import only from `state.rs` and `names.rs`, never from this
+//! one (the tests aside); a new block is a new file.
 
 mod calls;
 mod cells;

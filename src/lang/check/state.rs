@@ -76,6 +76,8 @@ pub(super) enum NameKind {
     CellAttr(usize),
 }
 
+/// One model's check: the names declared so far, the arena the expressions are lowered
+/// into, and every diagnostic.
 pub(super) struct Checker<'a> {
     pub(super) file: &'a Path,
     /// `--set NAME=VALUE` from the command line.
