@@ -7,7 +7,8 @@
 //! the flux is v c of the edge node itself, and edge nodes own half a control volume, so the
 //! total changes only by what crosses the edges.
 
-use super::{Grid, Velocity};
+use super::grid::Grid;
+use super::inputs::Velocity;
 use crate::ir::model::AdvectionScheme;
 
 /// Van Leer's limited slope: the harmonic mean of the two one-sided differences.

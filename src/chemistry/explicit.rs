@@ -4,8 +4,10 @@
 //! monomorphised, no boundary branches); the two edge nodes of each row and the first and
 //! last rows take the general per-node path of [`super::operator`].
 
+use super::advection;
+use super::grid::{Grid, NodeValues};
+use super::inputs::{Reactions, Schemes, SpeciesInputs, Velocity};
 use super::operator::{Operator, harmonic};
-use super::{Grid, NodeValues, Reactions, Schemes, SpeciesInputs, Velocity, advection};
 use crate::ir::model::ReactionScheme;
 use std::ops::Range;
 

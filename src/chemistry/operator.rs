@@ -8,7 +8,8 @@
 //! (c_ghost = c_inner + 2 h g, the ghost face as the inner face), so the inner coefficient
 //! doubles and src = 2 h g times it.
 
-use super::{BoundaryCondition, Grid, NodeValues, SpeciesInputs};
+use super::grid::{Grid, NodeValues};
+use super::inputs::{BoundaryCondition, SpeciesInputs};
 use crate::ir::model::{DiffusionForm, Side};
 
 /// Harmonic mean of two diffusivities; zero if either is zero (an impermeable face).

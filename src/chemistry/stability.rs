@@ -15,7 +15,8 @@
 //!   TVD condition gives 2 C + 2 r <= 1 likewise. The central scheme is left out of the sum:
 //!   its forward-Euler condition is of another kind (v^2 dt <= 2 D, not guarded).
 
-use super::Grid;
+pub use super::error::{Limit, StabilityError};
+use super::grid::Grid;
 use crate::ir::model::{AdvectionScheme, DiffusionScheme, ReactionScheme};
 use std::fmt;
 
@@ -52,33 +53,6 @@ pub struct SpeciesBounds {
     pub speed_max: f64,
     /// Largest linear decay rate -dR/dc.
     pub decay_max: f64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Limit {
-    Diffusion,
-    Advection,
-    Decay,
-    /// The sum of the diffusion, advection and decay numbers, each over its limit.
-    Combined,
-}
-
-/// An explicit step that would blow up.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StabilityError {
-    pub species: String,
-    pub limit: Limit,
-    /// The number at this dt, and its bound.
-    pub value: f64,
-    pub bound: f64,
-    pub dt: f64,
-    /// The largest stable dt.
-    pub max_dt: f64,
-    /// The coefficient behind the number (D, |v| or k; 0 for the combined number).
-    pub coefficient: f64,
-    /// With `substep = on`: the sub-steps per step it would take (above [`MAX_SUBSTEPS`]);
-    /// 0 otherwise.
-    pub substeps_needed: f64,
 }
 
 impl std::error::Error for StabilityError {}
