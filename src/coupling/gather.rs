@@ -6,7 +6,8 @@
 //! bilinear interpolation of the node values and node gradients at its centroid, clamped into
 //! the grid: the seed's program keeps the cell's stale value instead.
 
-use super::{CouplingError, GridGeometry, NO_PARENT};
+use super::error::CouplingError;
+use super::grid::{GridGeometry, NO_PARENT};
 use crate::mechanics::Tissue;
 use crate::mechanics::tissue::polygon_centroid;
 use rayon::prelude::*;

@@ -17,7 +17,8 @@
 //! Parallel over fixed bands of rows (each band owns its rows of the parent array and
 //! rasterises every cell that reaches it); the result does not depend on the partition.
 
-use super::{CouplingError, GridGeometry, NO_PARENT};
+use super::error::CouplingError;
+use super::grid::{GridGeometry, NO_PARENT};
 use crate::mechanics::Tissue;
 use rayon::prelude::*;
 

@@ -12,7 +12,8 @@
 //! by row whatever the split of rows between threads), so the field does not depend on the
 //! number of threads.
 
-use super::{CouplingError, GridGeometry, NO_PARENT};
+use super::error::CouplingError;
+use super::grid::{GridGeometry, NO_PARENT};
 use crate::mechanics::Tissue;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
