@@ -709,3 +709,72 @@ fn contact_matches_the_sum_over_all_pairs() {
         }
     }
 }
+
+/// The bounding box [x0, x1, y0, y1] of a tissue's vertices.
+fn bbox(t: &Tissue) -> [f64; 4] {
+    let lo = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    [lo(&t.x), hi(&t.x), lo(&t.y), hi(&t.y)]
+}
+
+/// The checker refuses a sheet outside the domain by the same span: a domain that is the
+/// extent (gap 0) holds the sheet, one a millionth narrower on any side does not, and the
+/// refusal reports that span.
+#[test]
+fn the_checker_holds_the_generated_span_against_the_domain() {
+    use polymorph::lang::check::{Options, check_source};
+    let (cx, cy, size) = (0.7, -1.3, 0.9);
+    let file = std::path::Path::new("inline.pm");
+    for rows in 1..=4 {
+        for cols in 1..=4 {
+            let t = Tissue::hexagonal(rows, cols, size, cx, cy, 0.0, 0.2);
+            let e = bbox(&t);
+            let (w, h) = (e[1] - e[0], e[3] - e[2]);
+            let model = |[x0, x1, y0, y1]: [f64; 4]| {
+                format!(
+                    "model hex\ntime {{ dt = 0.1; steps = 1 }}\n\
+                     domain {{ x = {x0:?} .. {x1:?}; y = {y0:?} .. {y1:?}; dx = {:?}; dy = {:?} }}\n\
+                     tissue {{ hexagonal(rows: {rows}, cols: {cols}, size: {size}, x: {cx}, y: {cy}) }}\n",
+                    x1 - x0,
+                    y1 - y0
+                )
+            };
+            let checked = check_source(&model(e), file, &Options::default());
+            assert!(
+                checked.ir.is_some(),
+                "{rows} x {cols} in its own extent {e:?}: {:?}",
+                checked.diagnostics
+            );
+            for side in 0..4 {
+                let mut d = e;
+                let by = 1e-6 * if side < 2 { w } else { h };
+                d[side] += if side % 2 == 0 { by } else { -by };
+                let checked = check_source(&model(d), file, &Options::default());
+                let refusal = checked
+                    .diagnostics
+                    .iter()
+                    .find(|d| d.code == "pm::tissue-outside")
+                    .unwrap_or_else(|| {
+                        panic!(
+                            "{rows} x {cols}, side {side} moved in: {:?}",
+                            checked.diagnostics
+                        )
+                    });
+                // Four significant digits, as the message rounds them.
+                let r4 = |v: f64| format!("{}", format!("{v:.3e}").parse::<f64>().unwrap());
+                let spans = format!(
+                    "it spans {} .. {} x {} .. {}",
+                    r4(e[0]),
+                    r4(e[1]),
+                    r4(e[2]),
+                    r4(e[3])
+                );
+                assert!(
+                    refusal.message.contains(&spans),
+                    "{}: {spans}",
+                    refusal.message
+                );
+            }
+        }
+    }
+}

@@ -15,6 +15,7 @@
 //! exactly the scalar arithmetic, without fused multiply-adds), whatever the path and the
 //! number of threads.
 
+use super::parallel::split_by;
 use super::params::{CellInputs, MechParams};
 use super::tissue::Tissue;
 use rayon::prelude::*;
@@ -82,17 +83,6 @@ pub struct CellList {
     vel: [Vec<f64>; 2],
     /// Scratch: the next free place of each box while sorting.
     fill: Vec<u32>,
-}
-
-/// Splits `a` at the ascending `bounds` (from 0 to `a.len()`) into `bounds.len() - 1` slices.
-fn split_by<'a, T>(mut a: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(bounds.len().saturating_sub(1));
-    for w in bounds.windows(2) {
-        let (head, tail) = a.split_at_mut(w[1] - w[0]);
-        out.push(head);
-        a = tail;
-    }
-    out
 }
 
 /// How many places ahead the lanes' gather asks for its vertex's values.

@@ -5,6 +5,7 @@
 
 pub mod contact;
 pub mod forces;
+pub mod parallel;
 pub mod params;
 pub mod random;
 pub mod step;

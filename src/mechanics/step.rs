@@ -3,17 +3,13 @@
 
 use super::contact::{self, CellList, ContactScratch, Topology};
 use super::forces::{self, Terms, Walls};
+use super::parallel::{CELLS_PER_TASK, split_by};
 use super::params::{CellInputs, MechParams};
 use super::random::Streams;
 use super::tissue::{Tissue, polygon_area};
 use super::topology;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
-
-/// Cells per parallel task, at least: a small tissue's stages run on one thread, since waking
-/// a second costs more than its share of the work (the default scene's 1 to 60 cells ran
-/// slower at 2 threads than at 1).
-pub const CELLS_PER_TASK: usize = 64;
 
 /// Wall time spent in each stage since the engine was made.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -49,18 +45,6 @@ pub struct Mechanics {
     topo: Topology,
     scratch: ContactScratch,
     remesh: topology::RemeshScratch,
-}
-
-/// Splits `a` into one slice per cell.
-fn per_cell<'a>(a: &'a mut [f64], offsets: &[usize]) -> Vec<&'a mut [f64]> {
-    let mut out = Vec::with_capacity(offsets.len().saturating_sub(1));
-    let mut rest = a;
-    for w in offsets.windows(2) {
-        let (head, tail) = rest.split_at_mut(w[1] - w[0]);
-        out.push(head);
-        rest = tail;
-    }
-    out
 }
 
 impl Mechanics {
@@ -117,8 +101,8 @@ impl Mechanics {
         self.ay.resize(nv, 0.0);
         let terms = Terms::new(inputs, &self.params);
         {
-            let axs = per_cell(&mut self.ax, &t.offsets);
-            let ays = per_cell(&mut self.ay, &t.offsets);
+            let axs = split_by(&mut self.ax, &t.offsets);
+            let ays = split_by(&mut self.ay, &t.offsets);
             let (tt, params, walls) = (&*t, &self.params, self.walls);
             axs.into_par_iter()
                 .zip(ays)
@@ -152,10 +136,10 @@ impl Mechanics {
         // Semi-implicit Euler for every non-rigid cell (then its new area), then growth.
         let clock = Instant::now();
         {
-            let xs = per_cell(&mut t.x, &t.offsets);
-            let ys = per_cell(&mut t.y, &t.offsets);
-            let vxs = per_cell(&mut t.vx, &t.offsets);
-            let vys = per_cell(&mut t.vy, &t.offsets);
+            let xs = split_by(&mut t.x, &t.offsets);
+            let ys = split_by(&mut t.y, &t.offsets);
+            let vxs = split_by(&mut t.vx, &t.offsets);
+            let vys = split_by(&mut t.vy, &t.offsets);
             let (ax, ay, offsets, rigid) = (&self.ax, &self.ay, &t.offsets, &t.rigid);
             xs.into_par_iter()
                 .zip(ys)

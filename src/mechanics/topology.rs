@@ -1,9 +1,9 @@
 //! Changes of the tissue's topology (physics.md section 4): remeshing of long and short edges,
 //! division across the long axis, and removal of cells that vanished.
 
+use super::parallel::CELLS_PER_TASK;
 use super::params::MechParams;
 use super::random::{Purpose, Streams};
-use super::step::CELLS_PER_TASK;
 use super::tissue::{Tissue, polygon_area, polygon_perimeter, second_moments};
 use rand::Rng;
 use rayon::prelude::*;
