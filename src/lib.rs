@@ -6,6 +6,7 @@
 
 pub mod chemistry;
 pub mod coupling;
+pub mod geometry;
 pub mod hash;
 pub mod io;
 pub mod ir;

@@ -8,8 +8,8 @@
 
 use super::error::CouplingError;
 use super::grid::{GridGeometry, NO_PARENT};
+use crate::geometry::polygon_centroid;
 use crate::mechanics::Tissue;
-use crate::mechanics::tissue::polygon_centroid;
 use rayon::prelude::*;
 
 /// Cells per task of the gather.

@@ -6,7 +6,7 @@
 //! the grid solver. A [`Coupling`] keeps the parent array and the scratch between steps:
 //!
 //! 1. [`Coupling::scatter`] finds every node's parent cell by scanline rasterisation, with
-//!    exactly the even-odd result of [`crate::mechanics::tissue::point_in_polygon`] and the
+//!    exactly the even-odd result of [`crate::geometry::point_in_polygon`] and the
 //!    lowest cell index where cells overlap ([`scatter`]);
 //! 2. [`Coupling::fill`] / [`fill`] write per-node values from per-cell values, and
 //!    [`Coupling::velocity`] the advection velocity ([`velocity`]);

@@ -1,6 +1,6 @@
 //! Scatter: each grid node's parent cell, by scanline rasterisation of every polygon.
 //!
-//! The rule is the even-odd test of [`crate::mechanics::tissue::point_in_polygon`], node by
+//! The rule is the even-odd test of [`crate::geometry::point_in_polygon`], node by
 //! node, evaluated with the same floating-point expressions: the edge from vertex a to vertex
 //! b crosses row j when exactly one of y_a, y_b is above node_y(j), at
 //! x = (x_a - x_b)(y_j - y_b)/(y_a - y_b) + x_b; the node at x_i is inside when an odd number

@@ -195,22 +195,7 @@ fn short_num(v: f64) -> String {
     }
 }
 
-/// Signed area by the shoelace formula: positive for counter-clockwise
-/// polygons. Computed relative to the first vertex for accuracy far from the
-/// origin. Fewer than 3 vertices give 0.
-pub fn signed_area(x: &[f64], y: &[f64]) -> f64 {
-    debug_assert_eq!(x.len(), y.len());
-    let n = x.len().min(y.len());
-    if n < 3 {
-        return 0.0;
-    }
-    let (x0, y0) = (x[0], y[0]);
-    let mut sum = 0.0;
-    for i in 1..n - 1 {
-        sum += (x[i] - x0) * (y[i + 1] - y0) - (x[i + 1] - x0) * (y[i] - y0);
-    }
-    0.5 * sum
-}
+pub use crate::geometry::signed_area;
 
 /// Checks that a polygon is a valid cell: at least 3 vertices, finite
 /// coordinates, no two vertices at the same position, no two non-adjacent

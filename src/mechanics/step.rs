@@ -6,8 +6,9 @@ use super::forces::{self, Terms, Walls};
 use super::parallel::{CELLS_PER_TASK, split_by};
 use super::params::{CellInputs, MechParams};
 use super::random::Streams;
-use super::tissue::{Tissue, polygon_area};
+use super::tissue::Tissue;
 use super::topology;
+use crate::geometry::polygon_area;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 

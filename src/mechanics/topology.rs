@@ -4,7 +4,8 @@
 use super::parallel::CELLS_PER_TASK;
 use super::params::MechParams;
 use super::random::{Purpose, Streams};
-use super::tissue::{Tissue, polygon_area, polygon_perimeter, second_moments};
+use super::tissue::Tissue;
+use crate::geometry::{polygon_area, polygon_centroid, polygon_perimeter, second_moments};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -241,7 +242,7 @@ pub fn divide(
     if n < 6 {
         return None;
     }
-    let (cx, cy) = super::tissue::polygon_centroid(&ring.x, &ring.y);
+    let (cx, cy) = polygon_centroid(&ring.x, &ring.y);
     let (ux, uy) = division_axis(&ring.x, &ring.y).unwrap_or_else(|| {
         let mut rng = streams.rng(t.birth_id[p], Purpose::DivisionAxis);
         let angle = rng.random::<f64>() * std::f64::consts::TAU;
