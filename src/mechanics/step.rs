@@ -192,21 +192,7 @@ impl Mechanics {
     }
 }
 
-/// The longest edge of the tissue.
+/// The length of the tissue's longest edge (0 without cells), as the forces stage measures it.
 pub fn max_edge(t: &Tissue) -> f64 {
-    (0..t.cell_count())
-        .into_par_iter()
-        .with_min_len(CELLS_PER_TASK)
-        .map(|p| {
-            let r = t.range(p);
-            let n = r.len();
-            let (x, y) = (&t.x[r.clone()], &t.y[r]);
-            (0..n)
-                .map(|i| {
-                    let j = if i + 1 == n { 0 } else { i + 1 };
-                    (x[j] - x[i]).hypot(y[j] - y[i])
-                })
-                .fold(0.0, f64::max)
-        })
-        .reduce(|| 0.0, f64::max)
+    t.longest_edge().map_or(0.0, |(l2, _, _)| l2.sqrt())
 }

@@ -2,10 +2,12 @@
 //! (all cells' vertices back to back, cell `p` owning `offsets[p]..offsets[p+1]`), and one
 //! array per cell quantity.
 
+use super::parallel::CELLS_PER_TASK;
 pub use crate::geometry::{
     point_in_polygon, polygon_area, polygon_centroid, polygon_perimeter, second_moments,
 };
 use crate::io::off::OffTissue;
+use rayon::prelude::*;
 
 /// Polygon cells and their vertices.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -269,6 +271,34 @@ impl Tissue {
         retain_by(&mut self.cell_type, keep);
         retain_by(&mut self.rigid, keep);
         retain_by(&mut self.birth_id, keep);
+    }
+
+    /// The longest edge: its squared length, its cell and the index in the cell of its first
+    /// vertex (the first such on a tie, so the answer does not depend on the thread count);
+    /// `None` without cells.
+    pub fn longest_edge(&self) -> Option<(f64, usize, usize)> {
+        (0..self.cell_count())
+            .into_par_iter()
+            .with_min_len(CELLS_PER_TASK)
+            .filter_map(|p| {
+                let r = self.range(p);
+                let (x, y) = (&self.x[r.clone()], &self.y[r]);
+                let n = x.len();
+                (0..n)
+                    .map(|i| {
+                        let j = if i + 1 == n { 0 } else { i + 1 };
+                        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                        (dx * dx + dy * dy, p, i)
+                    })
+                    .reduce(|a, b| if b.0 > a.0 { b } else { a })
+            })
+            .reduce_with(|a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            })
     }
 
     /// The largest vertex speed, and whether every coordinate is finite.
