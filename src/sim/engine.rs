@@ -92,34 +92,6 @@ impl std::error::Error for NumericalFailure {}
 /// An edge this many times lmax after a step is a blow-up (see `check_tissue`).
 const BLOWN_UP_EDGE: f64 = 100.0;
 
-/// The longest edge of the tissue: its squared length, cell and first vertex (the first such on a
-/// tie, so the report does not depend on the thread count).
-fn longest_edge(t: &Tissue) -> Option<(f64, usize, usize)> {
-    use rayon::prelude::*;
-    (0..t.cell_count())
-        .into_par_iter()
-        .with_min_len(64)
-        .filter_map(|p| {
-            let r = t.range(p);
-            let (x, y) = (&t.x[r.clone()], &t.y[r]);
-            let n = x.len();
-            (0..n)
-                .map(|i| {
-                    let j = if i + 1 == n { 0 } else { i + 1 };
-                    let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
-                    (dx * dx + dy * dy, p, i)
-                })
-                .reduce(|a, b| if b.0 > a.0 { b } else { a })
-        })
-        .reduce_with(|a, b| {
-            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
-                b
-            } else {
-                a
-            }
-        })
-}
-
 /// Why an engine could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
@@ -562,7 +534,7 @@ impl Engine {
         // vertex jumped: the mechanics blew up, and remeshing it would insert vertices
         // without end.
         let limit = BLOWN_UP_EDGE * self.mechanics.params.lmax;
-        if let Some((_, p, i)) = longest_edge(t).filter(|&(l2, _, _)| l2 > limit * limit) {
+        if let Some((_, p, i)) = t.longest_edge().filter(|&(l2, _, _)| l2 > limit * limit) {
             let r = t.range(p);
             let (a, b) = (
                 r.start + i,
