@@ -51,16 +51,7 @@ impl CompiledKernel {
     /// # Safety
     /// Every slot must be valid for `n` elements at its stride, as the ABI says.
     pub unsafe fn run(&self, inputs: &[Slot], outputs: &[SlotMut], n: usize) {
-        assert_eq!(
-            inputs.len(),
-            self.kernel.inputs.len(),
-            "one input slot per kernel input"
-        );
-        assert_eq!(
-            outputs.len(),
-            self.kernel.computed.len(),
-            "one output slot per computed output"
-        );
+        self.kernel.assert_slots(inputs.len(), outputs.len());
         if let Some(f) = self.func {
             // SAFETY: the function follows the ABI; the caller vouches for the slots.
             unsafe { f(inputs.as_ptr(), outputs.as_ptr(), n) }

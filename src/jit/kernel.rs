@@ -14,7 +14,8 @@
 //! booleans (`inside`) are read as `0.0`/`1.0` and boolean results are written as `0.0`/`1.0`.
 //! Only the computed outputs have slots: an output whose value is a constant is
 //! [`Output::Const`], and a kernel whose outputs are all constant is never called.
-//! A kernel reads and writes only the slots it names.
+//! A kernel reads and writes only the slots it names. The engine builds no slots itself: it
+//! calls through [`super::call`], which takes slices and checks them once.
 
 use crate::ir::expr::{Arena, Handle, Input, Ty};
 use crate::ir::model::{Action, Boundary, CellValue, ModelIr, Side, Trigger};
@@ -157,6 +158,17 @@ impl Kernel {
             .map(|(_, o)| *o)
     }
 
+    /// Panics unless there are `inputs` slots, one per input, and `outputs`, one per computed
+    /// output.
+    pub fn assert_slots(&self, inputs: usize, outputs: usize) {
+        assert_eq!(inputs, self.inputs.len(), "one input slot per kernel input");
+        assert_eq!(
+            outputs,
+            self.computed.len(),
+            "one output slot per computed output"
+        );
+    }
+
     pub fn input_index(&self, input: Input) -> Option<usize> {
         self.inputs.iter().position(|&i| i == input)
     }
@@ -279,16 +291,7 @@ impl Interpreted {
     /// # Safety
     /// The slots must be valid for `n` elements at their strides, as the ABI says.
     pub unsafe fn run(&self, inputs: &[Slot], outputs: &[SlotMut], n: usize) {
-        assert_eq!(
-            inputs.len(),
-            self.kernel.inputs.len(),
-            "one input slot per kernel input"
-        );
-        assert_eq!(
-            outputs.len(),
-            self.kernel.computed.len(),
-            "one output slot per computed output"
-        );
+        self.kernel.assert_slots(inputs.len(), outputs.len());
         let mut scratch = Vec::new();
         let mut out = Vec::new();
         for i in 0..n {

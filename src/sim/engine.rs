@@ -10,7 +10,8 @@ use crate::ir::model::{
     Action, Boundary, CellRuleKind, CellValue, ModelIr, PairRuleKind, Side, Tissue as TissueDef,
     Trigger,
 };
-use crate::jit::kernel::{Output, Role, Slot, SlotMut};
+use crate::jit::call::Arg;
+use crate::jit::kernel::{Output, Role};
 use crate::mechanics::forces::Walls;
 use crate::mechanics::params::{Field, PairField};
 use crate::mechanics::random::Streams;
@@ -792,10 +793,9 @@ impl Engine {
             .map(|&i| self.cell_input(i))
             .collect();
         let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-        let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
-        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-        // SAFETY: every slot covers n cells.
-        unsafe { k.run_par(&slots, &out_slots, n) };
+        let args: Vec<Arg> = values.iter().map(|v| Arg::Array(v)).collect();
+        let mut out_arrays: Vec<&mut [f64]> = outs.iter_mut().map(|v| &mut v[..]).collect();
+        k.run_par(&args, &mut out_arrays, n);
         outs
     }
 
@@ -824,14 +824,10 @@ fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
 
 /// A kernel for one element, its inputs given in input order: its computed outputs.
 fn run_once(k: &KernelRef, values: &[f64]) -> Vec<f64> {
-    let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
+    let args: Vec<Arg> = values.iter().map(|&v| Arg::Broadcast(v)).collect();
     let mut outs = vec![0.0; k.kernel.computed.len()];
-    let out_slots: Vec<SlotMut> = outs
-        .iter_mut()
-        .map(|v| SlotMut { base: v, stride: 0 })
-        .collect();
-    // SAFETY: one element; every slot points at one value.
-    unsafe { k.run(&slots, &out_slots, 1) };
+    let mut out_arrays: Vec<&mut [f64]> = outs.chunks_mut(1).collect();
+    k.run(&args, &mut out_arrays, 1);
     outs
 }
 

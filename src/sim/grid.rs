@@ -12,7 +12,8 @@ use crate::chemistry::{
 use crate::coupling::{Coupling, Exterior, GridGeometry};
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{Boundary, CellValue, ModelIr, ReactionScheme, Side, VelocityOutside};
-use crate::jit::kernel::{Output, Role, Slot, SlotMut};
+use crate::jit::call::Arg;
+use crate::jit::kernel::{Output, Role};
 use crate::mechanics::Tissue;
 use rayon::prelude::*;
 
@@ -323,10 +324,9 @@ impl GridState {
         let n = self.chem.grid().nodes();
         let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
         {
-            let slots = self.node_slots(&k, &0.0, params, &[]);
-            let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-            // SAFETY: every slot covers the n nodes.
-            unsafe { k.run_par(&slots, &out_slots, n) };
+            let args = self.node_args(&k, 0.0, params, &[]);
+            let mut out_arrays: Vec<&mut [f64]> = outs.iter_mut().map(|v| &mut v[..]).collect();
+            k.run_par(&args, &mut out_arrays, n);
         }
         for (s, (_, o)) in k.kernel.outputs.iter().enumerate() {
             let c = self.chem.concentration_mut(s);
@@ -337,45 +337,51 @@ impl GridState {
         }
     }
 
-    /// Input slots of a node-scope kernel over all nodes; species from `species` (or the
+    /// The arguments of a node-scope kernel over all nodes; species from `species` (or the
     /// solver's fields when empty).
-    fn node_slots(&self, k: &KernelRef, t: &f64, params: &[f64], species: &[&[f64]]) -> Vec<Slot> {
-        node_slots(&self.nodes, Some(&self.chem), k, t, params, species, 0)
+    fn node_args<'a>(
+        &'a self,
+        k: &KernelRef,
+        t: f64,
+        params: &'a [f64],
+        species: &[&'a [f64]],
+    ) -> Vec<Arg<'a>> {
+        node_args(&self.nodes, Some(&self.chem), k, t, params, species, 0)
     }
 }
 
-/// Input slots of a node-scope kernel from node `first` on.
-fn node_slots<'a>(
+/// The arguments of a node-scope kernel from node `first` on.
+fn node_args<'a>(
     nodes: &'a NodeArrays,
     chem: Option<&'a Chemistry>,
     k: &KernelRef,
-    t: &'a f64,
+    t: f64,
     params: &'a [f64],
     species: &[&'a [f64]],
     first: usize,
-) -> Vec<Slot> {
+) -> Vec<Arg<'a>> {
     {
         k.kernel
             .inputs
             .iter()
             .map(|&i| match i {
-                Input::Time => Slot::broadcast(t),
-                Input::X => Slot::array(&nodes.x[first..]),
-                Input::Y => Slot::array(&nodes.y[first..]),
+                Input::Time => Arg::Broadcast(t),
+                Input::X => Arg::Array(&nodes.x[first..]),
+                Input::Y => Arg::Array(&nodes.y[first..]),
                 Input::Inside => {
-                    Slot::array(&nodes.inside.as_deref().expect("inside array")[first..])
+                    Arg::Array(&nodes.inside.as_deref().expect("inside array")[first..])
                 }
-                Input::Param(p) => Slot::broadcast(&params[p as usize]),
-                Input::Species(s) => Slot::array(match chem {
+                Input::Param(p) => Arg::Broadcast(params[p as usize]),
+                Input::Species(s) => Arg::Array(match chem {
                     Some(chem) => &chem.concentration(s as usize)[first..],
                     None => species[s as usize],
                 }),
-                Input::Kinetic(k) => Slot::array(
+                Input::Kinetic(k) => Arg::Array(
                     &nodes.kinetic[k as usize]
                         .as_deref()
                         .expect("a non-uniform kinetic array")[first..],
                 ),
-                Input::Cell(CellRef::This, a) => Slot::array(
+                Input::Cell(CellRef::This, a) => Arg::Array(
                     &nodes
                         .cell
                         .iter()
@@ -432,28 +438,23 @@ struct NodeReactions<'a> {
 impl Reactions for NodeReactions<'_> {
     fn rates(&self, t: f64, first: usize, c: &[&[f64]], out: &mut [&mut [f64]]) {
         let n = c.first().map_or(0, |c| c.len());
-        let slots = node_slots(self.nodes, None, &self.k, &t, self.params, c, first);
-        let mut out_slots: Vec<SlotMut> = Vec::with_capacity(self.k.kernel.computed.len());
-        out_slots.resize(
-            self.k.kernel.computed.len(),
-            SlotMut {
-                base: std::ptr::null_mut(),
-                stride: 0,
-            },
-        );
-        for (s, (_, o)) in self.k.kernel.outputs.iter().enumerate() {
+        let args = node_args(self.nodes, None, &self.k, t, self.params, c, first);
+        // Species s's rates go to its output's array, or are its folded constant.
+        let mut arrays: Vec<Option<&mut [f64]>> = Vec::new();
+        arrays.resize_with(self.k.kernel.computed.len(), || None);
+        for ((_, o), out) in self.k.kernel.outputs.iter().zip(out.iter_mut()) {
             match *o {
-                Output::Const(v) => out[s].fill(v),
-                Output::Slot(j) => out_slots[j] = SlotMut::array(out[s]),
+                Output::Const(v) => out.fill(v),
+                Output::Slot(j) => arrays[j] = Some(&mut **out),
             }
         }
-        // SAFETY: every slot covers the block's n nodes.
-        unsafe { self.k.run(&slots, &out_slots, n) };
+        let mut arrays: Vec<&mut [f64]> = arrays
+            .into_iter()
+            .map(|a| a.expect("a species per computed output"))
+            .collect();
+        self.k.run(&args, &mut arrays, n);
     }
 }
-
-// SAFETY: the kernel reference and the arrays are only read.
-unsafe impl Sync for NodeReactions<'_> {}
 
 impl GridState {
     /// The Dirichlet values and Neumann derivatives on every side at time `t` (only the
@@ -636,22 +637,21 @@ fn eval_sides(
         return;
     };
     let n = at.x.len();
-    let slots: Vec<Slot> = k
+    let args: Vec<Arg> = k
         .kernel
         .inputs
         .iter()
         .map(|&i| match i {
-            Input::X => Slot::array(&at.x),
-            Input::Y => Slot::array(&at.y),
-            Input::Time => Slot::broadcast(&t),
-            Input::Param(p) => Slot::broadcast(&params[p as usize]),
+            Input::X => Arg::Array(&at.x),
+            Input::Y => Arg::Array(&at.y),
+            Input::Time => Arg::Broadcast(t),
+            Input::Param(p) => Arg::Broadcast(params[p as usize]),
             other => unreachable!("{other:?} in a boundary kernel"),
         })
         .collect();
     let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-    let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-    // SAFETY: every slot covers the n side nodes.
-    unsafe { k.run(&slots, &out_slots, n) };
+    let mut out_arrays: Vec<&mut [f64]> = outs.iter_mut().map(|v| &mut v[..]).collect();
+    k.run(&args, &mut out_arrays, n);
     let start = at.start;
     for (s, sp) in ir.species.iter().enumerate() {
         for (side_k, side) in Side::ALL.iter().enumerate() {
