@@ -217,12 +217,49 @@ pub(crate) struct Scratch {
     src: Vec<f64>,
     h: Vec<f64>,
     e: Vec<f64>,
+    faces: Faces,
+    flux: Vec<f64>,
+}
+
+/// The face coefficients of one row for the conservative form (see [`ConservativeLap`]).
+#[derive(Debug, Clone, Default)]
+struct Faces {
     fx: Vec<f64>,
     fs: Vec<f64>,
     fnorth: Vec<f64>,
     /// (species, row) whose north faces `fnorth` holds.
     north_row: Option<(usize, usize)>,
-    flux: Vec<f64>,
+}
+
+impl Faces {
+    /// The x faces of row j of species s and its south and north faces, from the node
+    /// diffusivities `d`; kx = 1/dx^2, ky = alpha/dy^2. Each face's harmonic mean is taken
+    /// once: the south faces are the previous row's north faces (harmonic() is symmetric to
+    /// the bit).
+    #[inline(always)]
+    fn row(&mut self, s: usize, j: usize, nx: usize, d: &[f64], kx: f64, ky: f64) {
+        let p0 = j * nx;
+        let drow = &d[p0..p0 + nx];
+        self.fx.resize(nx - 1, 0.0);
+        for ((f, a), b) in self.fx.iter_mut().zip(&drow[..nx - 1]).zip(&drow[1..]) {
+            *f = kx * harmonic(*a, *b);
+        }
+        self.fs.resize(nx, 0.0);
+        if self.north_row == Some((s, j - 1)) {
+            std::mem::swap(&mut self.fs, &mut self.fnorth);
+        } else {
+            let ds = &d[p0 - nx..p0];
+            for ((f, a), b) in self.fs.iter_mut().zip(drow).zip(ds) {
+                *f = ky * harmonic(*a, *b);
+            }
+        }
+        self.fnorth.resize(nx, 0.0);
+        let dn = &d[p0 + nx..p0 + 2 * nx];
+        for ((f, a), b) in self.fnorth.iter_mut().zip(drow).zip(dn) {
+            *f = ky * harmonic(*a, *b);
+        }
+        self.north_row = Some((s, j));
+    }
 }
 
 pub(crate) struct Pass<'a> {
@@ -291,173 +328,207 @@ impl Pass<'_> {
     ) {
         let g = &self.grid;
         let nx = g.nx;
-        let first = rows.start * nx;
+        let Scratch {
+            rates,
+            src,
+            h,
+            e,
+            faces,
+            flux,
+        } = sc;
         // Face carry-over is valid only within this block and step.
-        sc.north_row = None;
-        let len = rows.len() * nx;
+        faces.north_row = None;
         if let Some(r) = reactions {
-            sc.rates.resize_with(conc.len(), Vec::new);
-            let cs: Vec<&[f64]> = conc.iter().map(|c| &c[first..first + len]).collect();
-            let mut out: Vec<&mut [f64]> = sc
-                .rates
-                .iter_mut()
-                .map(|v| {
-                    v.resize(len, 0.0);
-                    &mut v[..]
-                })
-                .collect();
-            r.rates(t, first, &cs, &mut out);
+            block_rates(r, conc, t, rows.start * nx, rows.len() * nx, rates);
         }
-        sc.src.resize(nx, 0.0);
-        sc.h.resize(nx, 0.0);
-        sc.e.resize(nx, 0.0);
+        src.resize(nx, 0.0);
+        h.resize(nx, 0.0);
+        e.resize(nx, 0.0);
         for (s, sp) in species.iter().enumerate() {
             let c = &conc[s][..];
             let op = Operator::new(g, sp, self.schemes.form);
-            let exponential = self.schemes.reaction == ReactionScheme::Exponential;
             for j in rows.clone() {
                 let p0 = j * nx;
                 let local = (j - rows.start) * nx;
                 let out = &mut outs[s][local..local + nx];
                 let crow = &c[p0..p0 + nx];
-                let has_src = reactions.is_some() || sp.advected;
-                if has_src {
-                    match reactions {
-                        Some(_) => sc.src.copy_from_slice(&sc.rates[s][local..local + nx]),
-                        None => sc.src.fill(0.0),
-                    }
-                    if sp.advected
-                        && let Some(v) = &self.velocity
-                    {
-                        advection::add_row(
-                            g,
-                            self.schemes.advection,
-                            c,
-                            v,
-                            j,
-                            &mut sc.src,
-                            &mut sc.flux,
-                        );
-                    }
-                }
-                let h = match (exponential, sp.decay) {
-                    (false, _) => Step::Euler(self.dt),
-                    (true, NodeValues::Uniform(k)) => {
-                        Step::Exp((-k * self.dt).exp(), k, exponential_step(k, self.dt))
-                    }
-                    (true, NodeValues::PerNode(k)) => {
-                        let k = &k[p0..p0 + nx];
-                        for ((hi, ei), ki) in sc.h.iter_mut().zip(sc.e.iter_mut()).zip(k) {
-                            *hi = exponential_step(*ki, self.dt);
-                            *ei = (-ki * self.dt).exp();
-                        }
-                        Step::ExpRow(&sc.e, k, &sc.h)
-                    }
-                };
-                let src = if has_src { Some(&sc.src[..]) } else { None };
+                let row_rates = reactions.map(|_| &rates[s][local..local + nx]);
+                let src = self.row_source(c, sp, j, row_rates, src, flux);
+                let h = self.row_step(sp, p0, h, e);
                 if !self.diffuse {
-                    if self.add_c {
-                        dispatch(out, crow, h, src, NoLap, 0..nx);
-                    } else {
-                        // The sources alone (ADI with forward-Euler reactions): h S.
-                        let src = src.unwrap_or(&[]);
-                        for (i, o) in out.iter_mut().enumerate() {
-                            let hi = match h {
-                                Step::Euler(h) | Step::Exp(_, _, h) => h,
-                                Step::ExpRow(_, _, h) => h[i],
-                            };
-                            *o = hi * src.get(i).copied().unwrap_or(0.0);
-                        }
-                    }
+                    sources_only(out, crow, h, src, self.add_c);
                     continue;
                 }
+                let general = |first| General {
+                    op: &op,
+                    c,
+                    j,
+                    first,
+                };
                 if j == 0 || j == g.ny - 1 {
-                    let general = General {
-                        op: &op,
-                        c,
-                        j,
-                        first: 0,
-                    };
-                    dispatch(out, crow, h, src, general, 0..nx);
+                    dispatch(out, crow, h, src, general(0), 0..nx);
                     continue;
                 }
-                let west = General {
-                    op: &op,
-                    c,
-                    j,
-                    first: 0,
-                };
-                dispatch(out, crow, h, src, west, 0..1);
-                let east = General {
-                    op: &op,
-                    c,
-                    j,
-                    first: nx - 1,
-                };
-                dispatch(out, crow, h, src, east, nx - 1..nx);
-                // The interior nodes 1 .. nx - 1: every neighbour row sliced to length m.
-                let m = nx - 2;
-                let (cw, cc, ce) = (&crow[..m], &crow[1..m + 1], &crow[2..m + 2]);
-                let cs = &c[p0 - nx + 1..p0 - nx + 1 + m];
-                let cn = &c[p0 + nx + 1..p0 + nx + 1 + m];
-                let st = Stencil {
-                    w: cw,
-                    c: cc,
-                    e: ce,
-                    s: cs,
-                    n: cn,
-                };
-                let kx = 1.0 / (g.dx * g.dx);
-                let ky = sp.anisotropy / (g.dy * g.dy);
-                let inner = 1..nx - 1;
-                match sp.diffusivity {
-                    NodeValues::Uniform(d) => {
-                        let (ax, ay) = (d * kx, d * ky);
-                        let lap = UniformLap { st, ax, ay };
-                        dispatch(out, crow, h, src, lap, inner);
-                    }
-                    NodeValues::PerNode(d) if !op.conservative => {
-                        let dc = &d[p0 + 1..p0 + 1 + m];
-                        let lap = PointwiseLap { st, d: dc, kx, ky };
-                        dispatch(out, crow, h, src, lap, inner);
-                    }
-                    NodeValues::PerNode(d) => {
-                        let drow = &d[p0..p0 + nx];
-                        // Face diffusivities of the row, each face's harmonic mean once; the
-                        // south faces are the previous row's north faces (harmonic() is
-                        // symmetric to the bit).
-                        sc.fx.resize(nx - 1, 0.0);
-                        for ((f, a), b) in sc.fx.iter_mut().zip(&drow[..nx - 1]).zip(&drow[1..]) {
-                            *f = kx * harmonic(*a, *b);
-                        }
-                        sc.fs.resize(nx, 0.0);
-                        if sc.north_row == Some((s, j - 1)) {
-                            std::mem::swap(&mut sc.fs, &mut sc.fnorth);
-                        } else {
-                            let ds = &d[p0 - nx..p0];
-                            for ((f, a), b) in sc.fs.iter_mut().zip(drow).zip(ds) {
-                                *f = ky * harmonic(*a, *b);
-                            }
-                        }
-                        sc.fnorth.resize(nx, 0.0);
-                        let dn = &d[p0 + nx..p0 + 2 * nx];
-                        for ((f, a), b) in sc.fnorth.iter_mut().zip(drow).zip(dn) {
-                            *f = ky * harmonic(*a, *b);
-                        }
-                        sc.north_row = Some((s, j));
-                        let (fw, fe) = (&sc.fx[..m], &sc.fx[1..m + 1]);
-                        let (fs, fnn) = (&sc.fs[1..m + 1], &sc.fnorth[1..m + 1]);
-                        let lap = ConservativeLap {
-                            st,
-                            fw,
-                            fe,
-                            fs,
-                            fnn,
-                        };
-                        dispatch(out, crow, h, src, lap, inner);
-                    }
-                }
+                dispatch(out, crow, h, src, general(0), 0..1);
+                dispatch(out, crow, h, src, general(nx - 1), nx - 1..nx);
+                self.interior(s, j, c, sp, &op, (h, src), out, faces);
             }
         }
+    }
+
+    /// The sources of row j (R and the advection -div(v c)) into `src`, or `None` when there
+    /// are none; `rates` is R on the row.
+    #[inline(always)]
+    fn row_source<'s>(
+        &self,
+        c: &[f64],
+        sp: &SpeciesInputs,
+        j: usize,
+        rates: Option<&[f64]>,
+        src: &'s mut [f64],
+        flux: &mut Vec<f64>,
+    ) -> Option<&'s [f64]> {
+        if rates.is_none() && !sp.advected {
+            return None;
+        }
+        match rates {
+            Some(r) => src.copy_from_slice(r),
+            None => src.fill(0.0),
+        }
+        if sp.advected
+            && let Some(v) = &self.velocity
+        {
+            advection::add_row(&self.grid, self.schemes.advection, c, v, j, src, flux);
+        }
+        Some(src)
+    }
+
+    /// How the row starting at node p0 steps: forward Euler, or the exponential update with
+    /// the species' decay rate (per node in `h` and `e`).
+    #[inline(always)]
+    fn row_step<'s>(
+        &self,
+        sp: &SpeciesInputs<'s>,
+        p0: usize,
+        h: &'s mut [f64],
+        e: &'s mut [f64],
+    ) -> Step<'s> {
+        let nx = self.grid.nx;
+        let exponential = self.schemes.reaction == ReactionScheme::Exponential;
+        match (exponential, sp.decay) {
+            (false, _) => Step::Euler(self.dt),
+            (true, NodeValues::Uniform(k)) => {
+                Step::Exp((-k * self.dt).exp(), k, exponential_step(k, self.dt))
+            }
+            (true, NodeValues::PerNode(k)) => {
+                let k = &k[p0..p0 + nx];
+                for ((hi, ei), ki) in h.iter_mut().zip(e.iter_mut()).zip(k) {
+                    *hi = exponential_step(*ki, self.dt);
+                    *ei = (-ki * self.dt).exp();
+                }
+                Step::ExpRow(e, k, h)
+            }
+        }
+    }
+
+    /// The interior nodes 1 .. nx - 1 of row j (not on the first or last row) with the flat
+    /// loop of the species' diffusion variant; `c` is the whole field.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn interior(
+        &self,
+        s: usize,
+        j: usize,
+        c: &[f64],
+        sp: &SpeciesInputs,
+        op: &Operator,
+        (h, src): (Step, Option<&[f64]>),
+        out: &mut [f64],
+        faces: &mut Faces,
+    ) {
+        let g = &self.grid;
+        let nx = g.nx;
+        let p0 = j * nx;
+        let crow = &c[p0..p0 + nx];
+        // Every neighbour row sliced to length m.
+        let m = nx - 2;
+        let (cw, cc, ce) = (&crow[..m], &crow[1..m + 1], &crow[2..m + 2]);
+        let cs = &c[p0 - nx + 1..p0 - nx + 1 + m];
+        let cn = &c[p0 + nx + 1..p0 + nx + 1 + m];
+        let st = Stencil {
+            w: cw,
+            c: cc,
+            e: ce,
+            s: cs,
+            n: cn,
+        };
+        let kx = 1.0 / (g.dx * g.dx);
+        let ky = sp.anisotropy / (g.dy * g.dy);
+        let inner = 1..nx - 1;
+        match sp.diffusivity {
+            NodeValues::Uniform(d) => {
+                let (ax, ay) = (d * kx, d * ky);
+                let lap = UniformLap { st, ax, ay };
+                dispatch(out, crow, h, src, lap, inner);
+            }
+            NodeValues::PerNode(d) if !op.conservative => {
+                let dc = &d[p0 + 1..p0 + 1 + m];
+                let lap = PointwiseLap { st, d: dc, kx, ky };
+                dispatch(out, crow, h, src, lap, inner);
+            }
+            NodeValues::PerNode(d) => {
+                faces.row(s, j, nx, d, kx, ky);
+                let (fw, fe) = (&faces.fx[..m], &faces.fx[1..m + 1]);
+                let (fs, fnn) = (&faces.fs[1..m + 1], &faces.fnorth[1..m + 1]);
+                let lap = ConservativeLap {
+                    st,
+                    fw,
+                    fe,
+                    fs,
+                    fnn,
+                };
+                dispatch(out, crow, h, src, lap, inner);
+            }
+        }
+    }
+}
+
+/// The reaction rates of every species at the nodes `first .. first + len` into `rates`.
+#[inline(always)]
+fn block_rates(
+    r: &dyn Reactions,
+    conc: &[Vec<f64>],
+    t: f64,
+    first: usize,
+    len: usize,
+    rates: &mut Vec<Vec<f64>>,
+) {
+    rates.resize_with(conc.len(), Vec::new);
+    let cs: Vec<&[f64]> = conc.iter().map(|c| &c[first..first + len]).collect();
+    let mut out: Vec<&mut [f64]> = rates
+        .iter_mut()
+        .map(|v| {
+            v.resize(len, 0.0);
+            &mut v[..]
+        })
+        .collect();
+    r.rates(t, first, &cs, &mut out);
+}
+
+/// The pass without diffusion: c + h S (`add_c`), or h S alone (ADI with forward-Euler
+/// reactions).
+#[inline(always)]
+fn sources_only(out: &mut [f64], crow: &[f64], h: Step, src: Option<&[f64]>, add_c: bool) {
+    if add_c {
+        dispatch(out, crow, h, src, NoLap, 0..crow.len());
+        return;
+    }
+    let src = src.unwrap_or(&[]);
+    for (i, o) in out.iter_mut().enumerate() {
+        let hi = match h {
+            Step::Euler(h) | Step::Exp(_, _, h) => h,
+            Step::ExpRow(_, _, h) => h[i],
+        };
+        *o = hi * src.get(i).copied().unwrap_or(0.0);
     }
 }
