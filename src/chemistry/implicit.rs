@@ -57,70 +57,53 @@ pub(crate) fn solve_x(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
         });
 }
 
-/// A pointer into the output field shared by the column tasks, each writing its own columns.
-#[derive(Clone, Copy)]
-struct Columns(*mut f64);
-// SAFETY: the tasks write disjoint sets of nodes (their own columns), see `solve_y`.
-unsafe impl Send for Columns {}
-unsafe impl Sync for Columns {}
-impl Columns {
-    fn at(self, p: usize) -> *mut f64 {
-        // SAFETY: callers pass p < nodes, the length of the field this points into.
-        unsafe { self.0.add(p) }
-    }
-}
-
 pub(crate) fn solve_y(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
     let g = op.grid;
     let (nx, ny) = (g.nx, g.ny);
     assert!(rhs.len() == nx * ny && out.len() == nx * ny);
     let south = op.dirichlet(Side::South);
     let north = op.dirichlet(Side::North);
-    let u = Columns(out.as_mut_ptr());
-    let blocks = nx.div_ceil(COLUMN_BLOCK);
-    (0..blocks)
+    // Each task's own columns: one run of at most COLUMN_BLOCK nodes in every row.
+    let mut blocks: Vec<Vec<&mut [f64]>> = (0..nx.div_ceil(COLUMN_BLOCK))
+        .map(|_| Vec::with_capacity(ny))
+        .collect();
+    for row in out.chunks_mut(nx) {
+        for (b, run) in row.chunks_mut(COLUMN_BLOCK).enumerate() {
+            blocks[b].push(run);
+        }
+    }
+    blocks
         .into_par_iter()
-        .for_each_init(Vec::new, |cp: &mut Vec<f64>, b| {
+        .enumerate()
+        .for_each_init(Vec::new, |cp: &mut Vec<f64>, (b, mut u)| {
             let i0 = b * COLUMN_BLOCK;
-            let i1 = (i0 + COLUMN_BLOCK).min(nx);
-            let w = i1 - i0;
+            let w = u[0].len();
             cp.resize(ny * w, 0.0);
             for j in 0..ny {
-                for i in i0..i1 {
+                for k in 0..w {
+                    let i = i0 + k;
                     let (a, bb, c, r) = match (j, south, north) {
                         (0, Some(v), _) => (FIXED.0, FIXED.1, FIXED.2, v[i]),
                         (j, _, Some(v)) if j == ny - 1 => (FIXED.0, FIXED.1, FIXED.2, v[i]),
                         _ => row(op.y(i, j), theta, rhs[j * nx + i]),
                     };
-                    let k = j * w + i - i0;
-                    // SAFETY: node (i, j) lies in this task's columns i0..i1 and below nx * ny.
-                    unsafe {
-                        let (prev_cp, prev_dp) = if j == 0 {
-                            (0.0, 0.0)
-                        } else {
-                            (cp[k - w], *u.at(k_node(nx, i, j - 1)))
-                        };
-                        let m = bb - a * prev_cp;
-                        cp[k] = c / m;
-                        *u.at(k_node(nx, i, j)) = (r - a * prev_dp) / m;
-                    }
+                    let (prev_cp, prev_dp) = if j == 0 {
+                        (0.0, 0.0)
+                    } else {
+                        (cp[(j - 1) * w + k], u[j - 1][k])
+                    };
+                    let m = bb - a * prev_cp;
+                    cp[j * w + k] = c / m;
+                    u[j][k] = (r - a * prev_dp) / m;
                 }
             }
             for j in (0..ny - 1).rev() {
-                for i in i0..i1 {
-                    // SAFETY: as above.
-                    unsafe {
-                        let upper = *u.at(k_node(nx, i, j + 1));
-                        *u.at(k_node(nx, i, j)) -= cp[j * w + i - i0] * upper;
-                    }
+                for k in 0..w {
+                    let upper = u[j + 1][k];
+                    u[j][k] -= cp[j * w + k] * upper;
                 }
             }
         });
-}
-
-#[inline(always)]
-fn k_node(nx: usize, i: usize, j: usize) -> usize {
-    j * nx + i
 }
 
 /// out = c + theta Lx c (+ extra).
@@ -131,18 +114,7 @@ pub(crate) fn apply_x(
     extra: Option<&[f64]>,
     out: &mut [f64],
 ) {
-    let nx = op.grid.nx;
-    out.par_chunks_mut(nx).enumerate().for_each(|(j, u)| {
-        for (i, ui) in u.iter_mut().enumerate() {
-            let p = j * nx + i;
-            *ui = c[p] + theta * op.apply_x(c, i, j);
-        }
-        if let Some(e) = extra {
-            u.iter_mut()
-                .zip(&e[j * nx..])
-                .for_each(|(ui, ei)| *ui += ei);
-        }
-    });
+    apply(op, theta, c, extra, out, |c, i, j| op.apply_x(c, i, j))
 }
 
 /// out = c + theta Ly c (+ extra).
@@ -153,11 +125,20 @@ pub(crate) fn apply_y(
     extra: Option<&[f64]>,
     out: &mut [f64],
 ) {
+    apply(op, theta, c, extra, out, |c, i, j| op.apply_y(c, i, j))
+}
+
+/// out = c + theta L c (+ extra) for one half `l` of the operator.
+#[inline(always)]
+fn apply<L>(op: &Operator, theta: f64, c: &[f64], extra: Option<&[f64]>, out: &mut [f64], l: L)
+where
+    L: Fn(&[f64], usize, usize) -> f64 + Sync,
+{
     let nx = op.grid.nx;
     out.par_chunks_mut(nx).enumerate().for_each(|(j, u)| {
         for (i, ui) in u.iter_mut().enumerate() {
             let p = j * nx + i;
-            *ui = c[p] + theta * op.apply_y(c, i, j);
+            *ui = c[p] + theta * l(c, i, j);
         }
         if let Some(e) = extra {
             u.iter_mut()
