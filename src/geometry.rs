@@ -1,10 +1,10 @@
 //! Plane polygons given as coordinate arrays (`x[i]`, `y[i]`), the last vertex joined to the
 //! first: the measures that the tissue, the coupling and the file readers share.
 
-/// Signed area by the shoelace formula: positive for counter-clockwise
-/// polygons. Computed relative to the first vertex for accuracy far from the
-/// origin. Fewer than 3 vertices give 0.
-pub fn signed_area(x: &[f64], y: &[f64]) -> f64 {
+/// Signed area by the shoelace formula: positive for counter-clockwise polygons. Computed
+/// relative to the first vertex, which keeps the products small (and the rounding with them)
+/// far from the origin. Fewer than 3 vertices give 0.
+pub fn polygon_area(x: &[f64], y: &[f64]) -> f64 {
     debug_assert_eq!(x.len(), y.len());
     let n = x.len().min(y.len());
     if n < 3 {
@@ -16,19 +16,6 @@ pub fn signed_area(x: &[f64], y: &[f64]) -> f64 {
         sum += (x[i] - x0) * (y[i + 1] - y0) - (x[i + 1] - x0) * (y[i] - y0);
     }
     0.5 * sum
-}
-
-/// Shoelace area, positive for counter-clockwise polygons, in absolute coordinates: the
-/// mechanics' area. [`signed_area`] is the same measure taken from the first vertex, which
-/// loses less to rounding far from the origin.
-pub fn polygon_area(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len();
-    let mut s = 0.0;
-    for i in 0..n {
-        let j = if i + 1 == n { 0 } else { i + 1 };
-        s += x[i] * y[j] - x[j] * y[i];
-    }
-    0.5 * s
 }
 
 pub fn polygon_perimeter(x: &[f64], y: &[f64]) -> f64 {

@@ -195,7 +195,8 @@ fn short_num(v: f64) -> String {
     }
 }
 
-pub use crate::geometry::signed_area;
+/// The reader's name for [`crate::geometry::polygon_area`].
+pub use crate::geometry::polygon_area as signed_area;
 
 /// Checks that a polygon is a valid cell: at least 3 vertices, finite
 /// coordinates, no two vertices at the same position, no two non-adjacent
