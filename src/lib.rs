@@ -8,6 +8,7 @@ pub mod chemistry;
 pub mod cli;
 pub mod coupling;
 pub mod dynamics;
+pub mod geometry;
 pub mod hash;
 pub mod io;
 pub mod ir;

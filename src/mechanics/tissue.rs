@@ -2,7 +2,12 @@
 //! (all cells' vertices back to back, cell `p` owning `offsets[p]..offsets[p+1]`), and one
 //! array per cell quantity.
 
+use super::parallel::CELLS_PER_TASK;
+pub use crate::geometry::{
+    point_in_polygon, polygon_area, polygon_centroid, polygon_perimeter, second_moments,
+};
 use crate::io::off::OffTissue;
+use rayon::prelude::*;
 
 /// Polygon cells and their vertices.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -268,6 +273,34 @@ impl Tissue {
         retain_by(&mut self.birth_id, keep);
     }
 
+    /// The longest edge: its squared length, its cell and the index in the cell of its first
+    /// vertex (the first such on a tie, so the answer does not depend on the thread count);
+    /// `None` without cells.
+    pub fn longest_edge(&self) -> Option<(f64, usize, usize)> {
+        (0..self.cell_count())
+            .into_par_iter()
+            .with_min_len(CELLS_PER_TASK)
+            .filter_map(|p| {
+                let r = self.range(p);
+                let (x, y) = (&self.x[r.clone()], &self.y[r]);
+                let n = x.len();
+                (0..n)
+                    .map(|i| {
+                        let j = if i + 1 == n { 0 } else { i + 1 };
+                        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                        (dx * dx + dy * dy, p, i)
+                    })
+                    .reduce(|a, b| if b.0 > a.0 { b } else { a })
+            })
+            .reduce_with(|a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            })
+    }
+
     /// The largest vertex speed, and whether every coordinate is finite.
     pub fn max_speed(&self) -> f64 {
         self.vx
@@ -286,89 +319,9 @@ fn retain_by<T>(v: &mut Vec<T>, keep: &[bool]) {
     });
 }
 
-/// Shoelace area, positive for counter-clockwise polygons.
-pub fn polygon_area(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len();
-    let mut s = 0.0;
-    for i in 0..n {
-        let j = if i + 1 == n { 0 } else { i + 1 };
-        s += x[i] * y[j] - x[j] * y[i];
-    }
-    0.5 * s
-}
-
-pub fn polygon_perimeter(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len();
-    (0..n)
-        .map(|i| {
-            let j = if i + 1 == n { 0 } else { i + 1 };
-            (x[j] - x[i]).hypot(y[j] - y[i])
-        })
-        .sum()
-}
-
-pub fn polygon_centroid(x: &[f64], y: &[f64]) -> (f64, f64) {
-    let n = x.len();
-    let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let j = if i + 1 == n { 0 } else { i + 1 };
-        let w = x[i] * y[j] - x[j] * y[i];
-        cx += w * (x[i] + x[j]);
-        cy += w * (y[i] + y[j]);
-        a2 += w;
-    }
-    (cx / (3.0 * a2), cy / (3.0 * a2))
-}
-
-/// Second moments of area about the centroid: (Ixx = int y^2, Iyy = int x^2, Ixy = int xy).
-pub fn second_moments(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let (cx, cy) = polygon_centroid(x, y);
-    let n = x.len();
-    let (mut ixx, mut iyy, mut ixy) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let j = if i + 1 == n { 0 } else { i + 1 };
-        let (xi, yi, xj, yj) = (x[i] - cx, y[i] - cy, x[j] - cx, y[j] - cy);
-        let w = xi * yj - xj * yi;
-        ixx += w * (yi * yi + yi * yj + yj * yj);
-        iyy += w * (xi * xi + xi * xj + xj * xj);
-        ixy += w * (xi * yj + 2.0 * xi * yi + 2.0 * xj * yj + xj * yi);
-    }
-    (ixx / 12.0, iyy / 12.0, ixy / 24.0)
-}
-
-/// Even-odd point in polygon.
-pub fn point_in_polygon(x: &[f64], y: &[f64], px: f64, py: f64) -> bool {
-    let n = x.len();
-    let mut inside = false;
-    let mut j = n - 1;
-    for i in 0..n {
-        if (y[i] > py) != (y[j] > py) && px < (x[j] - x[i]) * (py - y[i]) / (y[j] - y[i]) + x[i] {
-            inside = !inside;
-        }
-        j = i;
-    }
-    inside
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn geometry_of_a_rectangle() {
-        let x = [0.0, 2.0, 2.0, 0.0];
-        let y = [0.0, 0.0, 1.0, 1.0];
-        assert_eq!(polygon_area(&x, &y), 2.0);
-        assert_eq!(polygon_perimeter(&x, &y), 6.0);
-        assert_eq!(polygon_centroid(&x, &y), (1.0, 0.5));
-        let (ixx, iyy, ixy) = second_moments(&x, &y);
-        // b h^3 / 12 and h b^3 / 12 for b = 2, h = 1.
-        assert!((ixx - 2.0 / 12.0).abs() < 1e-15);
-        assert!((iyy - 8.0 / 12.0).abs() < 1e-15);
-        assert!(ixy.abs() < 1e-15);
-        assert!(point_in_polygon(&x, &y, 1.0, 0.5));
-        assert!(!point_in_polygon(&x, &y, 2.5, 0.5));
-    }
 
     #[test]
     fn retain_keeps_order_and_columns() {
@@ -410,68 +363,6 @@ mod tests {
                     for (a, b) in [x0, x1, y0, y1].iter().zip(e) {
                         assert!((a - b).abs() < 1e-12, "{what}: the extent is {e:?}");
                     }
-                }
-            }
-        }
-    }
-
-    /// The checker refuses a sheet outside the domain by the same span: a domain that is the
-    /// extent (gap 0) holds the sheet, one a millionth narrower on any side does not, and the
-    /// refusal reports that span.
-    #[test]
-    fn the_checker_holds_the_generated_span_against_the_domain() {
-        use crate::lang::check::{Options, check_source};
-        let (cx, cy, size) = (0.7, -1.3, 0.9);
-        let file = std::path::Path::new("inline.pm");
-        for rows in 1..=4 {
-            for cols in 1..=4 {
-                let t = Tissue::hexagonal(rows, cols, size, cx, cy, 0.0, 0.2);
-                let e = bbox(&t);
-                let (w, h) = (e[1] - e[0], e[3] - e[2]);
-                let model = |[x0, x1, y0, y1]: [f64; 4]| {
-                    format!(
-                        "model hex\ntime {{ dt = 0.1; steps = 1 }}\n\
-                         domain {{ x = {x0:?} .. {x1:?}; y = {y0:?} .. {y1:?}; dx = {:?}; dy = {:?} }}\n\
-                         tissue {{ hexagonal(rows: {rows}, cols: {cols}, size: {size}, x: {cx}, y: {cy}) }}\n",
-                        x1 - x0,
-                        y1 - y0
-                    )
-                };
-                let checked = check_source(&model(e), file, &Options::default());
-                assert!(
-                    checked.ir.is_some(),
-                    "{rows} x {cols} in its own extent {e:?}: {:?}",
-                    checked.diagnostics
-                );
-                for side in 0..4 {
-                    let mut d = e;
-                    let by = 1e-6 * if side < 2 { w } else { h };
-                    d[side] += if side % 2 == 0 { by } else { -by };
-                    let checked = check_source(&model(d), file, &Options::default());
-                    let refusal = checked
-                        .diagnostics
-                        .iter()
-                        .find(|d| d.code == "pm::tissue-outside")
-                        .unwrap_or_else(|| {
-                            panic!(
-                                "{rows} x {cols}, side {side} moved in: {:?}",
-                                checked.diagnostics
-                            )
-                        });
-                    // Four significant digits, as the message rounds them.
-                    let r4 = |v: f64| format!("{}", format!("{v:.3e}").parse::<f64>().unwrap());
-                    let spans = format!(
-                        "it spans {} .. {} x {} .. {}",
-                        r4(e[0]),
-                        r4(e[1]),
-                        r4(e[2]),
-                        r4(e[3])
-                    );
-                    assert!(
-                        refusal.message.contains(&spans),
-                        "{}: {spans}",
-                        refusal.message
-                    );
                 }
             }
         }

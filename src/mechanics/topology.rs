@@ -1,10 +1,11 @@
 //! Changes of the tissue's topology (physics.md section 4): remeshing of long and short edges,
 //! division across the long axis, and removal of cells that vanished.
 
+use super::parallel::CELLS_PER_TASK;
 use super::params::MechParams;
 use super::random::{Purpose, Streams};
-use super::step::CELLS_PER_TASK;
-use super::tissue::{Tissue, polygon_area, polygon_perimeter, second_moments};
+use super::tissue::Tissue;
+use crate::geometry::{polygon_area, polygon_centroid, polygon_perimeter, second_moments};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -241,7 +242,7 @@ pub fn divide(
     if n < 6 {
         return None;
     }
-    let (cx, cy) = super::tissue::polygon_centroid(&ring.x, &ring.y);
+    let (cx, cy) = polygon_centroid(&ring.x, &ring.y);
     let (ux, uy) = division_axis(&ring.x, &ring.y).unwrap_or_else(|| {
         let mut rng = streams.rng(t.birth_id[p], Purpose::DivisionAxis);
         let angle = rng.random::<f64>() * std::f64::consts::TAU;

@@ -11,7 +11,8 @@ use crate::ir::model::{
     Action, Boundary, CellRuleKind, CellValue, ModelIr, PairRuleKind, Side, Tissue as TissueDef,
     Trigger,
 };
-use crate::jit::kernel::{Output, Role, Slot, SlotMut};
+use crate::jit::call::Arg;
+use crate::jit::kernel::{Output, Role};
 use crate::mechanics::forces::Walls;
 use crate::mechanics::params::{Field, PairField};
 use crate::mechanics::random::Streams;
@@ -65,34 +66,6 @@ impl StageTimers {
 
 /// An edge this many times lmax after a step is a blow-up (see `check_tissue`).
 const BLOWN_UP_EDGE: f64 = 100.0;
-
-/// The longest edge of the tissue: its squared length, cell and first vertex (the first such on a
-/// tie, so the report does not depend on the thread count).
-fn longest_edge(t: &Tissue) -> Option<(f64, usize, usize)> {
-    use rayon::prelude::*;
-    (0..t.cell_count())
-        .into_par_iter()
-        .with_min_len(64)
-        .filter_map(|p| {
-            let r = t.range(p);
-            let (x, y) = (&t.x[r.clone()], &t.y[r]);
-            let n = x.len();
-            (0..n)
-                .map(|i| {
-                    let j = if i + 1 == n { 0 } else { i + 1 };
-                    let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
-                    (dx * dx + dy * dy, p, i)
-                })
-                .reduce(|a, b| if b.0 > a.0 { b } else { a })
-        })
-        .reduce_with(|a, b| {
-            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
-                b
-            } else {
-                a
-            }
-        })
-}
 
 /// Everything a run is, at one instant.
 pub struct Engine {
@@ -526,7 +499,7 @@ impl Engine {
         // vertex jumped: the mechanics blew up, and remeshing it would insert vertices
         // without end.
         let limit = BLOWN_UP_EDGE * self.mechanics.params.lmax;
-        if let Some((_, p, i)) = longest_edge(t).filter(|&(l2, _, _)| l2 > limit * limit) {
+        if let Some((_, p, i)) = t.longest_edge().filter(|&(l2, _, _)| l2 > limit * limit) {
             let r = t.range(p);
             let (a, b) = (
                 r.start + i,
@@ -784,10 +757,9 @@ impl Engine {
             .map(|&i| self.cell_input(i))
             .collect();
         let mut outs: Vec<Vec<f64>> = vec![vec![0.0; n]; k.kernel.computed.len()];
-        let slots: Vec<Slot> = values.iter().map(|v| Slot::array(v)).collect();
-        let out_slots: Vec<SlotMut> = outs.iter_mut().map(|v| SlotMut::array(v)).collect();
-        // SAFETY: every slot covers n cells.
-        unsafe { k.run_par(&slots, &out_slots, n) };
+        let args: Vec<Arg> = values.iter().map(|v| Arg::Array(v)).collect();
+        let mut out_arrays: Vec<&mut [f64]> = outs.iter_mut().map(|v| &mut v[..]).collect();
+        k.run_par(&args, &mut out_arrays, n);
         outs
     }
 
@@ -816,14 +788,10 @@ fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
 
 /// A kernel for one element, its inputs given in input order: its computed outputs.
 fn run_once(k: &KernelRef, values: &[f64]) -> Vec<f64> {
-    let slots: Vec<Slot> = values.iter().map(Slot::broadcast).collect();
+    let args: Vec<Arg> = values.iter().map(|&v| Arg::Broadcast(v)).collect();
     let mut outs = vec![0.0; k.kernel.computed.len()];
-    let out_slots: Vec<SlotMut> = outs
-        .iter_mut()
-        .map(|v| SlotMut { base: v, stride: 0 })
-        .collect();
-    // SAFETY: one element; every slot points at one value.
-    unsafe { k.run(&slots, &out_slots, 1) };
+    let mut out_arrays: Vec<&mut [f64]> = outs.chunks_mut(1).collect();
+    k.run(&args, &mut out_arrays, 1);
     outs
 }
 
