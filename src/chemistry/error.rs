@@ -2,9 +2,9 @@
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ChemistryError {
-    /// Inputs that do not fit the grid or the species (what and where in the message).
+    /// Inputs that do not fit the grid or the species.
     #[error("chemistry: {0}")]
-    Input(String),
+    Input(#[from] InputError),
     #[error(transparent)]
     Unstable(#[from] StabilityError),
     /// A NaN or infinity appeared.
@@ -47,4 +47,69 @@ pub struct StabilityError {
     /// With `substep = on`: the sub-steps per step it would take (above
     /// [`MAX_SUBSTEPS`](super::stability::MAX_SUBSTEPS)); 0 otherwise.
     pub substeps_needed: f64,
+}
+
+/// Which per-node coefficient of a species.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coefficient {
+    Diffusivity,
+    Decay,
+}
+
+impl Coefficient {
+    pub fn name(self) -> &'static str {
+        match self {
+            Coefficient::Diffusivity => "diffusivity",
+            Coefficient::Decay => "decay rate",
+        }
+    }
+}
+
+/// Inputs that do not fit the grid or the species: a caller's mistake, not the model's.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error("grid of {nx} x {ny} nodes: the solver needs at least 3 nodes in each direction")]
+    GridTooSmall { nx: usize, ny: usize },
+    #[error("grid spacing {name} = {value} must be positive and finite")]
+    Spacing { name: &'static str, value: f64 },
+    #[error("grid origin ({x0}, {y0}) must be finite")]
+    Origin { x0: f64, y0: f64 },
+    #[error("advance needs at least one sub-step")]
+    NoSubsteps,
+    #[error("time step dt = {dt} must be positive and finite")]
+    Step { dt: f64 },
+    #[error("inputs for {given} species given, the solver holds {held}")]
+    SpeciesCount { given: usize, held: usize },
+    #[error("species {species}: {} has {got} values, the grid has {nodes} nodes ({nx} x {ny})", .what.name())]
+    NodeCount {
+        species: usize,
+        what: Coefficient,
+        got: usize,
+        nodes: usize,
+        nx: usize,
+        ny: usize,
+    },
+    #[error("species {species}: {} = {value} is not finite", .what.name())]
+    NotFinite {
+        species: usize,
+        what: Coefficient,
+        value: f64,
+    },
+    #[error("species {species}: anisotropy {value} must be non-negative and finite")]
+    Anisotropy { species: usize, value: f64 },
+    #[error("species {species}: {side} boundary has {got} values, the side has {len} nodes")]
+    BoundaryLength {
+        species: usize,
+        side: &'static str,
+        got: usize,
+        len: usize,
+    },
+    #[error("species {species} is advected but no velocity field was given")]
+    NoVelocity { species: usize },
+    #[error("velocity {name} has {got} values, the grid has {nodes} nodes")]
+    VelocityLength {
+        name: &'static str,
+        got: usize,
+        nodes: usize,
+    },
 }

@@ -291,30 +291,7 @@ impl Pass<'_> {
         outs: &mut [&mut [f64]],
         sc: &mut Scratch,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: `block_avx2` is safe code compiled with AVX2 enabled: calling it needs
-            // only a processor with AVX2, checked just above.
-            unsafe { self.block_avx2(conc, species, reactions, t, rows, outs, sc) };
-            return;
-        }
-        self.block_any(conc, species, reactions, t, rows, outs, sc)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    fn block_avx2(
-        &self,
-        conc: &[Vec<f64>],
-        species: &[SpeciesInputs],
-        reactions: Option<&dyn Reactions>,
-        t: f64,
-        rows: Range<usize>,
-        outs: &mut [&mut [f64]],
-        sc: &mut Scratch,
-    ) {
-        self.block_any(conc, species, reactions, t, rows, outs, sc)
+        block_multiversioned(self, conc, species, reactions, t, rows, outs, sc)
     }
 
     #[inline(always)]
@@ -534,4 +511,21 @@ fn sources_only(out: &mut [f64], crow: &[f64], h: Step, src: Option<&[f64]>, add
         };
         *o = hi * src.get(i).copied().unwrap_or(0.0);
     }
+}
+
+/// [`Pass::block`] compiled for the baseline and, on x86-64, again with AVX2 (chosen at run
+/// time by the processor's features; `multiversion` does the detection and the call).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[allow(clippy::too_many_arguments)]
+fn block_multiversioned(
+    pass: &Pass,
+    conc: &[Vec<f64>],
+    species: &[SpeciesInputs],
+    reactions: Option<&dyn Reactions>,
+    t: f64,
+    rows: Range<usize>,
+    outs: &mut [&mut [f64]],
+    sc: &mut Scratch,
+) {
+    pass.block_any(conc, species, reactions, t, rows, outs, sc)
 }

@@ -1,6 +1,6 @@
 //! The node lattice and coefficients over it.
 
-use super::error::ChemistryError;
+use super::error::{ChemistryError, InputError};
 use crate::ir::model::{Domain, Side};
 
 /// The node lattice. Nodes lie on the domain edges: x runs from x0 to x0 + (nx - 1) dx.
@@ -24,21 +24,15 @@ impl Grid {
         dy: f64,
     ) -> Result<Grid, ChemistryError> {
         if nx < 3 || ny < 3 {
-            return Err(ChemistryError::Input(format!(
-                "grid of {nx} x {ny} nodes: the solver needs at least 3 nodes in each direction"
-            )));
+            return Err(InputError::GridTooSmall { nx, ny }.into());
         }
         for (name, h) in [("dx", dx), ("dy", dy)] {
             if !(h > 0.0 && h.is_finite()) {
-                return Err(ChemistryError::Input(format!(
-                    "grid spacing {name} = {h} must be positive and finite"
-                )));
+                return Err(InputError::Spacing { name, value: h }.into());
             }
         }
         if !(x0.is_finite() && y0.is_finite()) {
-            return Err(ChemistryError::Input(format!(
-                "grid origin ({x0}, {y0}) must be finite"
-            )));
+            return Err(InputError::Origin { x0, y0 }.into());
         }
         Ok(Grid {
             nx,

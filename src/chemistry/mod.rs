@@ -27,7 +27,7 @@ mod operator;
 mod solver;
 pub mod stability;
 
-pub use error::ChemistryError;
+pub use error::{ChemistryError, InputError};
 pub use grid::{Grid, NodeValues, max_of};
 pub use inputs::{BoundaryCondition, Reactions, Schemes, SpeciesInputs, StepInputs, Velocity};
 pub use solver::{ADI_STARTUP_STEPS, Chemistry};

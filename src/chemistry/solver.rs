@@ -1,6 +1,6 @@
 //! The grid solver's state and its time step: the order of the passes of each scheme.
 
-use super::error::{ChemistryError, StabilityError};
+use super::error::{ChemistryError, Coefficient, InputError, StabilityError};
 use super::grid::{Grid, NodeValues};
 use super::inputs::{BoundaryCondition, Reactions, Schemes, StepInputs};
 use super::stability::{self, SpeciesBounds};
@@ -148,9 +148,7 @@ impl Chemistry {
         reactions: Option<&dyn Reactions>,
     ) -> Result<(), ChemistryError> {
         if substeps == 0 {
-            return Err(ChemistryError::Input(
-                "advance needs at least one sub-step".into(),
-            ));
+            return Err(InputError::NoSubsteps.into());
         }
         let dt = interval / substeps as f64;
         let t0 = self.time;
@@ -176,9 +174,7 @@ impl Chemistry {
         reactions: Option<&dyn Reactions>,
     ) -> Result<(), ChemistryError> {
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(ChemistryError::Input(format!(
-                "time step dt = {dt} must be positive and finite"
-            )));
+            return Err(InputError::Step { dt }.into());
         }
         self.validate(inputs)?;
         // The first ADI_STARTUP_STEPS steps from t = 0 (a function of the time alone, so a
@@ -368,34 +364,37 @@ impl Chemistry {
         let g = &self.grid;
         let n = g.nodes();
         if inputs.species.len() != self.conc.len() {
-            return Err(ChemistryError::Input(format!(
-                "inputs for {} species given, the solver holds {}",
-                inputs.species.len(),
-                self.conc.len()
-            )));
-        }
-        let per_node = |what: String, v: &NodeValues| -> Result<(), ChemistryError> {
-            match v {
-                NodeValues::PerNode(a) if a.len() != n => Err(ChemistryError::Input(format!(
-                    "{what} has {} values, the grid has {n} nodes ({} x {})",
-                    a.len(),
-                    g.nx,
-                    g.ny
-                ))),
-                NodeValues::Uniform(x) if !x.is_finite() => {
-                    Err(ChemistryError::Input(format!("{what} = {x} is not finite")))
-                }
-                _ => Ok(()),
+            return Err(InputError::SpeciesCount {
+                given: inputs.species.len(),
+                held: self.conc.len(),
             }
+            .into());
+        }
+        let per_node = |species: usize, what: Coefficient, v: &NodeValues| match v {
+            NodeValues::PerNode(a) if a.len() != n => Err(InputError::NodeCount {
+                species,
+                what,
+                got: a.len(),
+                nodes: n,
+                nx: g.nx,
+                ny: g.ny,
+            }),
+            NodeValues::Uniform(x) if !x.is_finite() => Err(InputError::NotFinite {
+                species,
+                what,
+                value: *x,
+            }),
+            _ => Ok(()),
         };
         for (s, sp) in inputs.species.iter().enumerate() {
-            per_node(format!("species {s}: diffusivity"), &sp.diffusivity)?;
-            per_node(format!("species {s}: decay rate"), &sp.decay)?;
+            per_node(s, Coefficient::Diffusivity, &sp.diffusivity)?;
+            per_node(s, Coefficient::Decay, &sp.decay)?;
             if !(sp.anisotropy >= 0.0 && sp.anisotropy.is_finite()) {
-                return Err(ChemistryError::Input(format!(
-                    "species {s}: anisotropy {} must be non-negative and finite",
-                    sp.anisotropy
-                )));
+                return Err(InputError::Anisotropy {
+                    species: s,
+                    value: sp.anisotropy,
+                }
+                .into());
             }
             for side in Side::ALL {
                 let len = g.side_len(side);
@@ -403,26 +402,28 @@ impl Chemistry {
                     sp.boundary(side)
                     && v.len() != len
                 {
-                    return Err(ChemistryError::Input(format!(
-                        "species {s}: {} boundary has {} values, the side has {len} nodes",
-                        side.name(),
-                        v.len()
-                    )));
+                    return Err(InputError::BoundaryLength {
+                        species: s,
+                        side: side.name(),
+                        got: v.len(),
+                        len,
+                    }
+                    .into());
                 }
             }
             if sp.advected && inputs.velocity.is_none() {
-                return Err(ChemistryError::Input(format!(
-                    "species {s} is advected but no velocity field was given"
-                )));
+                return Err(InputError::NoVelocity { species: s }.into());
             }
         }
         if let Some(v) = &inputs.velocity {
             for (name, a) in [("vx", v.vx), ("vy", v.vy)] {
                 if a.len() != n {
-                    return Err(ChemistryError::Input(format!(
-                        "velocity {name} has {} values, the grid has {n} nodes",
-                        a.len()
-                    )));
+                    return Err(InputError::VelocityLength {
+                        name,
+                        got: a.len(),
+                        nodes: n,
+                    }
+                    .into());
                 }
             }
         }

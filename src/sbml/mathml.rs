@@ -453,8 +453,6 @@ impl<'a, 'input> MathReader<'a, 'input> {
             }
         };
         let nums = |args: Vec<Expr<Name>>| args.into_iter().map(Expr::into_f64).collect::<Vec<_>>();
-        let bools =
-            |args: Vec<Expr<Name>>| args.into_iter().map(Expr::into_bool).collect::<Vec<_>>();
         let fold = |args: Vec<Expr<Name>>, op: BinOp| {
             let mut it = args.into_iter();
             let first = it.next().expect("checked arity");
@@ -530,57 +528,16 @@ impl<'a, 'input> MathReader<'a, 'input> {
                     },
                 )
             }
-            "eq" | "gt" | "lt" | "geq" | "leq" => {
-                arity(n >= 1, "1 or more")?;
-                let cmp = match name {
-                    "eq" => BinOp::Eq,
-                    "gt" => BinOp::Gt,
-                    "lt" => BinOp::Lt,
-                    "geq" => BinOp::Ge,
-                    _ => BinOp::Le,
-                };
-                let a = nums(args);
-                let links: Vec<Expr<Name>> = a
-                    .windows(2)
-                    .map(|w| Expr::binary(cmp, w[0].clone(), w[1].clone()))
-                    .collect();
-                if links.is_empty() {
-                    Expr::Bool(true)
-                } else {
-                    fold(links, BinOp::And)
+            _ => match logic(name, args, &arity)? {
+                Some(e) => e,
+                None => {
+                    return Err(self.malformed(
+                        owner,
+                        op,
+                        format!("unknown MathML operator <{name}>"),
+                    ));
                 }
-            }
-            "neq" => {
-                arity(n == 2, "2")?;
-                let mut a = nums(args);
-                let (y, x) = (a.pop().unwrap(), a.pop().unwrap());
-                Expr::binary(BinOp::Ne, x, y)
-            }
-            "and" if n == 0 => Expr::Bool(true),
-            "and" => fold(bools(args), BinOp::And),
-            "or" if n == 0 => Expr::Bool(false),
-            "or" => fold(bools(args), BinOp::Or),
-            "xor" if n == 0 => Expr::Bool(false),
-            "xor" => {
-                let mut it = bools(args).into_iter();
-                let first = it.next().unwrap();
-                it.fold(first, |acc, e| {
-                    Expr::select(acc, Expr::unary(UnOp::Not, e.clone()), e)
-                })
-            }
-            "not" => {
-                arity(n == 1, "1")?;
-                Expr::unary(UnOp::Not, bools(args).pop().unwrap())
-            }
-            "implies" => {
-                arity(n == 2, "2")?;
-                let mut a = bools(args);
-                let (y, x) = (a.pop().unwrap(), a.pop().unwrap());
-                Expr::binary(BinOp::Or, Expr::unary(UnOp::Not, x), y)
-            }
-            _ => {
-                return Err(self.malformed(owner, op, format!("unknown MathML operator <{name}>")));
-            }
+            },
         })
     }
 
@@ -700,6 +657,74 @@ fn split_at_sep(node: Node) -> Vec<String> {
         }
     }
     parts
+}
+
+/// The relational and logical operators (n-ary where MathML allows), or `None` for a name
+/// that is neither.
+fn logic(
+    name: &str,
+    args: Vec<Expr<Name>>,
+    arity: &dyn Fn(bool, &str) -> Result<()>,
+) -> Result<Option<Expr<Name>>> {
+    let n = args.len();
+    let nums = |args: Vec<Expr<Name>>| args.into_iter().map(Expr::into_f64).collect::<Vec<_>>();
+    let bools = |args: Vec<Expr<Name>>| args.into_iter().map(Expr::into_bool).collect::<Vec<_>>();
+    let fold = |args: Vec<Expr<Name>>, op: BinOp| {
+        let mut it = args.into_iter();
+        let first = it.next().expect("checked arity");
+        it.fold(first, |acc, e| Expr::binary(op, acc, e))
+    };
+    Ok(Some(match name {
+        "eq" | "gt" | "lt" | "geq" | "leq" => {
+            arity(n >= 1, "1 or more")?;
+            let cmp = match name {
+                "eq" => BinOp::Eq,
+                "gt" => BinOp::Gt,
+                "lt" => BinOp::Lt,
+                "geq" => BinOp::Ge,
+                _ => BinOp::Le,
+            };
+            let a = nums(args);
+            let links: Vec<Expr<Name>> = a
+                .windows(2)
+                .map(|w| Expr::binary(cmp, w[0].clone(), w[1].clone()))
+                .collect();
+            if links.is_empty() {
+                Expr::Bool(true)
+            } else {
+                fold(links, BinOp::And)
+            }
+        }
+        "neq" => {
+            arity(n == 2, "2")?;
+            let mut a = nums(args);
+            let (y, x) = (a.pop().unwrap(), a.pop().unwrap());
+            Expr::binary(BinOp::Ne, x, y)
+        }
+        "and" if n == 0 => Expr::Bool(true),
+        "and" => fold(bools(args), BinOp::And),
+        "or" if n == 0 => Expr::Bool(false),
+        "or" => fold(bools(args), BinOp::Or),
+        "xor" if n == 0 => Expr::Bool(false),
+        "xor" => {
+            let mut it = bools(args).into_iter();
+            let first = it.next().unwrap();
+            it.fold(first, |acc, e| {
+                Expr::select(acc, Expr::unary(UnOp::Not, e.clone()), e)
+            })
+        }
+        "not" => {
+            arity(n == 1, "1")?;
+            Expr::unary(UnOp::Not, bools(args).pop().unwrap())
+        }
+        "implies" => {
+            arity(n == 2, "2")?;
+            let mut a = bools(args);
+            let (y, x) = (a.pop().unwrap(), a.pop().unwrap());
+            Expr::binary(BinOp::Or, Expr::unary(UnOp::Not, x), y)
+        }
+        _ => return Ok(None),
+    }))
 }
 
 #[cfg(test)]

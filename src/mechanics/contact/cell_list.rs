@@ -2,6 +2,7 @@
 //! every vertex's values copied into box order (see [`lane`] and [`slot`]), and the vertex
 //! topology it is built from.
 
+use super::intrinsics::prefetch;
 use crate::mechanics::parallel::split_by;
 use crate::mechanics::tissue::Tissue;
 use rayon::prelude::*;
@@ -70,20 +71,6 @@ pub struct CellList {
 
 /// How many places ahead the lanes' gather asks for its vertex's values.
 const AHEAD: usize = 16;
-
-/// Hints the processor to load `r`'s cache line: the gather reads by vertex index, in an
-/// order the hardware cannot predict (8 % off a `hex_10000` step at 1 thread, 4 % at 2).
-#[inline(always)]
-fn prefetch<T>(r: &T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch is only a hint; the address is that of a live reference.
-    unsafe {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        _mm_prefetch::<_MM_HINT_T0>((r as *const T).cast())
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = r;
-}
 
 #[inline]
 fn box_index(x0: f64, y0: f64, size: f64, nx: usize, ny: usize, x: f64, y: f64) -> usize {

@@ -21,6 +21,7 @@ mod avx2;
 mod avx512;
 mod blocks;
 mod cell_list;
+mod intrinsics;
 mod neighbours;
 mod scene;
 
