@@ -136,11 +136,16 @@ enum Kind {
     SweepLog,
     /// `collect`'s report on standard error (`N runs: ...`).
     CollectReport,
+    /// A drawing (info string `text`): docs/architecture.md's pipeline.
+    Diagram,
     /// `collect`'s warning about a damaged summary.csv.
     CollectWarning,
 }
 
 fn classify(b: &Block) -> Option<Kind> {
+    if b.info == "text" {
+        return Some(Kind::Diagram);
+    }
     let first = b.first_line();
     if first.starts_with("pm::") {
         return Some(Kind::Diagnostic);
@@ -991,6 +996,7 @@ fn every_code_block_in_the_docs_is_understood() {
         Kind::SweepLog,
         Kind::CollectReport,
         Kind::CollectWarning,
+        Kind::Diagram,
     ] {
         assert!(kinds.contains_key(&kind), "no {kind:?} block: {kinds:?}");
     }
