@@ -1,5 +1,10 @@
 //! The grid solver against exact solutions, conservation, stability limits and determinism.
 
+mod common;
+
+use common::models::{engine, file_ir};
+use common::numerics::{Advected, Advection, max_abs_diff, order, range, step_profile};
+use common::{root, with_threads};
 use polymorph::chemistry::stability::{self, Limit, SpeciesBounds};
 use polymorph::chemistry::{
     BoundaryCondition, Chemistry, ChemistryError, Grid, NodeValues, Reactions, Schemes,
@@ -12,24 +17,6 @@ fn schemes(diffusion: DiffusionScheme) -> Schemes {
         diffusion,
         ..Schemes::default()
     }
-}
-
-/// Least-squares slope of log(err) against log(h).
-fn order(h: &[f64], err: &[f64]) -> f64 {
-    let n = h.len() as f64;
-    let (x, y): (Vec<f64>, Vec<f64>) = h.iter().zip(err).map(|(a, b)| (a.ln(), b.ln())).unzip();
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    eprintln!("measured order {:.3} from errors {err:?}", sxy / sxx);
-    sxy / sxx
-}
-
-fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 /// Linear decay R = -k c as a Reactions implementation.
@@ -232,53 +219,18 @@ fn adi_is_second_order_in_time() {
 // ---------------------------------------------------------------------------------------
 // Advection
 
-struct Advected {
-    grid: Grid,
-    c: Vec<f64>,
-    exact: Vec<f64>,
-}
-
 /// Advects the profile f(x) with v = (1, 0) to t = 4 on [0, 10] (a 1D problem on 3 rows).
 fn advect(scheme: AdvectionScheme, d: f64, f: impl Fn(f64) -> f64, courant: f64) -> Advected {
-    let (cells, v, t_end) = (200, 1.0, 4.0);
-    let dx = 10.0 / cells as f64;
-    let g = Grid::new(cells + 1, 3, 0.0, 0.0, dx, 1.0).unwrap();
-    let mut chem = Chemistry::new(
-        g,
-        Schemes {
-            advection: scheme,
-            ..Schemes::default()
-        },
-        1,
-    );
-    chem.fill(0, |x, _| f(x));
-    let vx = vec![v; g.nodes()];
-    let vy = vec![0.0; g.nodes()];
-    let mut sp = SpeciesInputs::uniform(d);
-    sp.advected = true;
-    let inputs = StepInputs {
-        species: vec![sp],
-        velocity: Some(Velocity { vx: &vx, vy: &vy }),
-    };
-    let steps = (t_end * v / (courant * dx)).round() as usize;
-    chem.advance(t_end, steps, &inputs, None).unwrap();
-    let c: Vec<f64> = (0..=cells)
-        .map(|i| chem.concentration(0)[g.index(i, 1)])
-        .collect();
-    let exact = (0..=cells).map(|i| f(g.x(i) - v * t_end)).collect();
-    Advected { grid: g, c, exact }
+    Advection::new(scheme, d, f, courant).run()
 }
 
 fn bump(x: f64) -> f64 {
     (-(x - 2.5) * (x - 2.5) / (2.0 * 0.4 * 0.4)).exp()
 }
 
-fn step_profile(x: f64) -> f64 {
-    if (1.0..=3.0).contains(&x) { 1.0 } else { 0.0 }
-}
-
 fn l1(a: &Advected) -> f64 {
-    a.c.iter()
+    a.row
+        .iter()
         .zip(&a.exact)
         .map(|(x, y)| (x - y).abs())
         .sum::<f64>()
@@ -292,9 +244,7 @@ fn upwind_and_limited_advection_create_no_new_extrema() {
         for scheme in [AdvectionScheme::VanLeer, AdvectionScheme::Minmod] {
             let limited = advect(scheme, 0.0, profile, 0.25);
             for a in [&upwind, &limited] {
-                let (lo, hi) =
-                    a.c.iter()
-                        .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+                let (lo, hi) = range(&a.row);
                 assert!(
                     lo >= -1e-14 && hi <= 1.0 + 1e-14,
                     "{scheme:?}: range {lo} .. {hi}"
@@ -314,12 +264,10 @@ fn central_advection_overshoots_at_cell_peclet_10() {
     // Cell Peclet number v dx / D = 10.
     let d = 1.0 * 0.05 / 10.0;
     let central = advect(AdvectionScheme::Central, d, step_profile, 0.1);
-    let hi = central.c.iter().copied().fold(f64::MIN, f64::max);
-    let lo = central.c.iter().copied().fold(f64::MAX, f64::min);
+    let (lo, hi) = range(&central.row);
     assert!(hi > 1.01 && lo < -0.01, "central range {lo} .. {hi}");
     let upwind = advect(AdvectionScheme::Upwind, d, step_profile, 0.1);
-    let hi = upwind.c.iter().copied().fold(f64::MIN, f64::max);
-    let lo = upwind.c.iter().copied().fold(f64::MAX, f64::min);
+    let (lo, hi) = range(&upwind.row);
     assert!(
         hi <= 1.0 + 1e-14 && lo >= -1e-14,
         "upwind range {lo} .. {hi}"
@@ -785,13 +733,7 @@ fn results_are_bitwise_identical_with_one_and_two_threads() {
     ] {
         let runs: Vec<Vec<Vec<f64>>> = [1, 2]
             .iter()
-            .map(|&n| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build()
-                    .unwrap()
-                    .install(|| busy_run(diffusion, reaction))
-            })
+            .map(|&n| with_threads(n, || busy_run(diffusion, reaction)))
             .collect();
         for s in 0..2 {
             let same = runs[0][s]
@@ -919,12 +861,7 @@ fn bad_inputs_are_errors_that_say_what_and_where() {
 
 #[test]
 fn the_default_scene_bounds_from_check_drive_the_guard() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
-    let ir = polymorph::lang::check::check_file(&path, &Default::default())
-        .unwrap()
-        .1
-        .ir
-        .unwrap();
+    let ir = file_ir(&root().join("models/morphogen_growth.pm"));
     let g = Grid::from_domain(&ir.domain).unwrap();
     let bounds = polymorph::report::species_bounds(&ir);
     let run = |dt| {
@@ -953,20 +890,6 @@ fn the_default_scene_bounds_from_check_drive_the_guard() {
 // ---------------------------------------------------------------------------------------
 // Time-dependent boundary values through the engine
 
-/// An engine for a model text (no tissue files).
-fn engine(source: &str) -> polymorph::sim::engine::Engine {
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/inline.pm");
-    let checked = polymorph::lang::check::check_source(
-        source,
-        &file,
-        &polymorph::lang::check::Options::default(),
-    );
-    let ir = checked
-        .ir
-        .unwrap_or_else(|| panic!("model does not check: {:?}", checked.diagnostics));
-    polymorph::sim::engine::Engine::new(ir, 1, true).unwrap()
-}
-
 fn chem(e: &polymorph::sim::engine::Engine) -> &Chemistry {
     &e.grid.as_ref().expect("a grid").chem
 }
@@ -980,15 +903,18 @@ fn dirichlet_sides_hold_the_value_at_the_fields_time() {
         "numerics { chemistry_dt = 0.125 }",
         "numerics { diffusion = adi }",
     ] {
-        let mut e = engine(&format!(
-            "model lag
+        let mut e = engine(
+            &format!(
+                "model lag
 time {{ dt = 0.5; steps = 4; frames = 4 }}
 domain {{ x = 0 .. 1; y = 0 .. 1; dx = 1 }}
 species b {{ boundary west = dirichlet(10 + t) }}
 species c {{ initial = 3; boundary east = dirichlet(1) }}
 output {{ grid = [b, c] }}
 {numerics}"
-        ));
+            ),
+            1,
+        );
         for step in 0..=4 {
             let g = *chem(&e).grid();
             let t = e.time;
@@ -1019,8 +945,9 @@ fn time_dependent_dirichlet_is_exact_for_the_explicit_scheme() {
         (0.005, 80, "numerics { chemistry_dt = 0.01 }"),
         (0.04, 10, "numerics { substep = on }"),
     ] {
-        let mut e = engine(&format!(
-            "model exact
+        let mut e = engine(
+            &format!(
+                "model exact
 time {{ dt = {dt}; steps = {steps}; frames = 1 }}
 domain {{ x = 0 .. 1; y = 0 .. 1; dx = 0.25 }}
 species c {{
@@ -1030,7 +957,9 @@ species c {{
 }}
 output {{ grid = [c] }}
 {numerics}"
-        ));
+            ),
+            1,
+        );
         let mut worst: f64 = 0.0;
         for _ in 0..=steps {
             let ch = chem(&e);
@@ -1066,8 +995,9 @@ output {{ grid = [c] }}
 fn implicit_dirichlet_error(scheme: &str, steps: usize) -> f64 {
     let exact = |t: f64, x: f64, y: f64| 1.0 + 2.0 * t + 0.5 * (x * x + y * y);
     let dt = 0.8 / steps as f64;
-    let mut e = engine(&format!(
-        "model exact
+    let mut e = engine(
+        &format!(
+            "model exact
 time {{ dt = {dt}; steps = {steps}; frames = 1 }}
 domain {{ x = 0 .. 1; y = 0 .. 1; dx = 0.125 }}
 species c {{
@@ -1077,7 +1007,9 @@ species c {{
 }}
 output {{ grid = [c] }}
 numerics {{ diffusion = {scheme} }}"
-    ));
+        ),
+        1,
+    );
     for _ in 0..steps {
         e.advance().unwrap();
     }

@@ -1,13 +1,13 @@
 //! The `polymorph` command line: kernels, timings, the interpreter fallback, and how an
 //! internal compiler error reaches the user.
 
-use std::process::Command;
+mod common;
+
+use common::binary::plain;
 
 fn polymorph(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_polymorph"));
-    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .env("NO_COLOR", "1");
+    let mut cmd = plain();
+    cmd.args(args);
     for (k, v) in env {
         cmd.env(k, v);
     }

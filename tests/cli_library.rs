@@ -1,23 +1,20 @@
 //! The commands as library calls (`polymorph::cli`), the way the binary makes them, and the
 //! simulation's failures as data a caller matches on rather than text it greps.
 
+mod common;
+
+use common::models::file_ir;
+use common::scratch;
 use polymorph::cli::args::Overrides;
 use polymorph::cli::check::{CheckArgs, check};
 use polymorph::cli::collect::{CollectArgs, collect};
 use polymorph::cli::run::{RunArgs, run};
 use polymorph::cli::snapshot::{SnapshotArgs, snapshot};
 use polymorph::exit;
-use polymorph::lang::check::{Options, check_file};
 use polymorph::sim::engine::Engine;
 use polymorph::sim::error::Failure;
 use polymorph::sim::run::{TimeError, apply_time};
-use std::path::{Path, PathBuf};
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("polymorph-cli-lib-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use std::path::Path;
 
 fn short_run(model: &str, out: &Path) -> RunArgs {
     RunArgs {
@@ -104,8 +101,7 @@ fn each_command_is_one_library_call_with_the_binarys_exit_codes() {
 }
 
 fn engine(model: &str) -> Engine {
-    let (_, checked) = check_file(Path::new(model), &Options::default()).unwrap();
-    Engine::new(checked.ir.expect("a valid model"), 1, true).unwrap()
+    Engine::new(file_ir(Path::new(model)), 1, true).unwrap()
 }
 
 #[test]

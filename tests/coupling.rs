@@ -2,6 +2,9 @@
 //! search, fill, the velocity field's three exterior rules, gather against exact fields and
 //! a node-by-node reference, and bitwise determinism across thread counts.
 
+mod common;
+
+use common::with_threads;
 use polymorph::coupling::{
     Coupling, CouplingError, Exterior, GridGeometry, NO_PARENT, fill, interpolate,
 };
@@ -676,13 +679,7 @@ fn results_are_bitwise_identical_at_one_and_two_threads() {
     }
     let runs: Vec<Vec<u64>> = [1, 2]
         .iter()
-        .map(|&n| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .unwrap()
-                .install(|| run_all(&g, &t))
-        })
+        .map(|&n| with_threads(n, || run_all(&g, &t)))
         .collect();
     assert_eq!(runs[0].len(), runs[1].len());
     assert!(runs[0] == runs[1]);

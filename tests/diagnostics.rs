@@ -5,10 +5,14 @@
 //! to an IR, and `polymorph check` must exit 1 on every one. The bundled models in `models/`
 //! must check without errors.
 
+mod common;
+
+use common::binary::plain as polymorph;
+use common::models::{bundled, pm_files};
+use common::root;
 use polymorph::lang::check::{Checked, Options, check_source};
 use polymorph::lang::diagnostics::Renderer;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 const DIR: &str = "tests/bad_models";
 
@@ -34,7 +38,7 @@ fn display(name: &str) -> String {
 }
 
 fn source(name: &str) -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(display(name));
+    let path = root().join(display(name));
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -259,15 +263,10 @@ bad_models! {
 }
 
 fn bad_model_names() -> Vec<String> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(DIR);
-    let mut v: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
+    pm_files(&root().join(DIR))
+        .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
+        .collect()
 }
 
 #[test]
@@ -286,13 +285,6 @@ fn every_bad_model_is_listed_and_there_are_enough() {
         );
     }
     assert!(on_disk.len() >= 40, "only {} bad models", on_disk.len());
-}
-
-fn polymorph() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_polymorph"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NO_COLOR", "1");
-    c
 }
 
 /// `polymorph check` exits 1 on every bad model, prints where the mistake is, and never panics.
@@ -366,13 +358,7 @@ fn a_missing_model_file_exits_1() {
 /// The good models give no error (warnings are allowed).
 #[test]
 fn the_bundled_models_check_without_errors() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
-    let mut models: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
-        .collect();
-    models.sort();
+    let models = bundled();
     assert!(!models.is_empty());
     for path in models {
         let src = std::fs::read_to_string(&path).unwrap();

@@ -17,16 +17,16 @@
 //! `` `polymorph ...` `` spans in the prose get the same option check as command blocks. The
 //! last test runs each check on a wrong input, so that none of them can pass by accident.
 
+mod common;
+
+use common::binary::plain;
+use common::{fresh_dir, root};
 use polymorph::jit::{codegen, kernel::kernel_specs};
 use polymorph::lang::check::{Options, check_file, check_source};
 use polymorph::lang::diagnostics::Renderer;
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use std::path::Path;
+use std::process::Output;
 
 // ---------------------------------------------------------------------------------------
 // Reading the docs
@@ -361,26 +361,15 @@ fn check_fragment(b: &Block) -> Result<Vec<String>, String> {
 // The binary
 
 fn polymorph(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polymorph"))
+    plain()
         .current_dir(dir)
         .args(args)
-        .env("NO_COLOR", "1")
         .output()
         .expect("the binary runs")
 }
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
-}
-
-/// A new empty folder; tests run in parallel, so each call has its own.
-fn scratch(name: &str) -> PathBuf {
-    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("pm-docs-{}-{name}-{n}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// One option of a subcommand, from its `--help`.
@@ -762,7 +751,7 @@ fn check_command(cmd: &Cmd, helps: &BTreeMap<String, Help>) -> Result<Option<usi
     if sub != "sweep" {
         return Ok(None);
     }
-    let dir = scratch("plan");
+    let dir = fresh_dir("plan");
     let mut args: Vec<&str> = Vec::new();
     let mut skip = false;
     for w in &cmd.words {
@@ -909,7 +898,7 @@ fn check_diagnostic(b: &Block) -> Result<(), String> {
                 .ok_or_else(|| format!("line {n} of {file} is neither shown nor in UNSHOWN_LINES"))
         })
         .collect::<Result<_, _>>()?;
-    let dir = scratch("diagnostic");
+    let dir = fresh_dir("diagnostic");
     std::fs::write(dir.join(file), source.join("\n") + "\n").unwrap();
     let o = polymorph(&["check", file], &dir);
     let err = text(&o.stderr);
@@ -1149,7 +1138,7 @@ species c { diffusivity = 0.01; initial = 1; reaction = (k * g > 1.5) * 100 * c^
 /// = 100 c^2 from c = 1 with dt = 1e-3 overflows at step 22, as shown).
 #[test]
 fn the_sweep_log_and_collect_report_in_the_docs_are_what_a_sweep_prints() {
-    let dir = scratch("sweep");
+    let dir = fresh_dir("sweep");
     std::fs::write(dir.join("colony.pm"), SWEEP_MODEL).unwrap();
     let o = polymorph(
         &[

@@ -2,6 +2,9 @@
 //! a rotation (exact sines), each method's fitted order of convergence, a stiff linear system,
 //! and the stability numbers `check` uses.
 
+mod common;
+
+use common::numerics::{max_abs_diff as max_error, order as fitted_order};
 use polymorph::dynamics::adaptive::{Adaptive, Tolerances};
 use polymorph::dynamics::method::Method;
 use polymorph::dynamics::step::{Stepper, System};
@@ -72,16 +75,6 @@ fn run(method: Method, sys: &mut dyn System, y0: &[f64], end: f64, steps: usize)
 }
 
 const METHODS: [Method; 3] = [Method::Euler, Method::Rk4, Method::Rosenbrock];
-
-/// The order fitted by least squares to log(error) against log(h) over halvings of h.
-fn fitted_order(errors: &[(f64, f64)]) -> f64 {
-    let n = errors.len() as f64;
-    let (xs, ys): (Vec<f64>, Vec<f64>) = errors.iter().map(|(h, e)| (h.ln(), e.ln())).unzip();
-    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
-    sxy / sxx
-}
 
 /// Decay y' = -k y for cells with different k: y = exp(-k t).
 fn decay() -> Closure<
@@ -155,13 +148,6 @@ fn forced() -> Closure<
     }
 }
 
-fn max_error(got: &[f64], want: &[f64]) -> f64 {
-    got.iter()
-        .zip(want)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
-}
-
 /// Checks every method's fitted order on a problem with exact solution `exact(end)`.
 fn orders(name: &str, sys: &mut dyn System, y0: &[f64], end: f64, exact: &[f64]) {
     for method in METHODS {
@@ -176,7 +162,8 @@ fn orders(name: &str, sys: &mut dyn System, y0: &[f64], end: f64, exact: &[f64])
                 (end / steps as f64, max_error(&y, exact))
             })
             .collect();
-        let order = fitted_order(&errors);
+        let (h, e): (Vec<f64>, Vec<f64>) = errors.iter().copied().unzip();
+        let order = fitted_order(&h, &e);
         let want = method.order() as f64;
         assert!(
             (order - want).abs() <= 0.2,

@@ -1,26 +1,18 @@
 //! Every bundled example model, run for a short time: its snapshot summary (the text
 //! `polymorph snapshot` prints) is an insta snapshot, and 1 and 2 threads give the same text.
 
-use polymorph::lang::check::{Options, check_file};
-use polymorph::sim::engine::Engine;
+mod common;
+
+use common::models::file_ir;
+use common::{root, with_threads};
+use polymorph::sim::engine::{Counters, Engine};
 use polymorph::sim::run::apply_time;
 use polymorph::sim::snapshot::snapshot;
-use std::path::Path;
-
-use polymorph::sim::engine::Counters;
 
 fn summary(name: &str, end: f64, frames: u64, threads: usize) -> (String, Counters) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join(format!("{name}.pm"));
-    let (_, checked) = check_file(&path, &Options::default()).unwrap();
-    let mut ir = checked.ir.expect("the example checks");
+    let mut ir = file_ir(&root().join("models").join(format!("{name}.pm")));
     apply_time(&mut ir.time, Some(end), Some(frames)).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    with_threads(threads, || {
         let mut e = Engine::new(ir, 1, true).unwrap();
         let text = snapshot(&mut e).unwrap();
         (text, e.counters.clone())

@@ -2,27 +2,20 @@
 //! models (truncations, deleted or duplicated tokens, swapped names). Whatever the input,
 //! the checker returns (no panic, no hang), and every error it reports has a place in the text.
 
+mod common;
+
+use common::models::bundled;
+use common::root;
 use polymorph::lang::check::{Options, check_source};
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-fn model_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("models")
-}
-
 fn examples() -> Vec<String> {
-    let mut v: Vec<(PathBuf, String)> = std::fs::read_dir(model_dir())
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
-        .map(|p| {
-            let s = std::fs::read_to_string(&p).unwrap();
-            (p, s)
-        })
-        .collect();
-    v.sort();
-    v.into_iter().map(|(_, s)| s).collect()
+    bundled()
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect()
 }
 
 /// Splits text into tokens (names, numbers, single symbols) and the whitespace between them.
@@ -108,7 +101,7 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 
 /// Runs the checker and asserts what users rely on, whatever the input.
 fn check_robust(src: &str) {
-    let path = model_dir().join("fuzz.pm");
+    let path = root().join("models/fuzz.pm");
     let start = Instant::now();
     let checked = check_source(src, &path, &Options::default());
     assert!(

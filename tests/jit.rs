@@ -2,11 +2,14 @@
 //! expressions over every operator, function, comparison, `if/else` and vector operation,
 //! and on every kernel of every bundled model.
 
+mod common;
+
+use common::models::{self, file_ir};
 use polymorph::ir::ModelIr;
 use polymorph::ir::expr::Input;
 use polymorph::jit::codegen;
 use polymorph::jit::kernel::{Interpreted, Kernel, Slot, SlotMut, kernel_specs};
-use polymorph::lang::check::{Options, check_file, check_source};
+use polymorph::lang::check::{Options, check_source};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -243,17 +246,7 @@ proptest! {
 // ---- the bundled models ----------------------------------------------------------------
 
 fn bundled() -> Vec<ModelIr> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
-        .collect();
-    paths.sort();
-    paths
-        .iter()
-        .map(|p| check_file(p, &Options::default()).unwrap().1.ir.unwrap())
-        .collect()
+    models::bundled().iter().map(|p| file_ir(p)).collect()
 }
 
 #[test]

@@ -1,10 +1,12 @@
 //! Compiled modules release their code when dropped. In its own test binary, so that no
 //! other test allocates while resident memory is measured.
 
+mod common;
+
+use common::models::file_ir;
+use common::root;
 use polymorph::jit::codegen;
 use polymorph::jit::kernel::kernel_specs;
-use polymorph::lang::check::{Options, check_file};
-use std::path::Path;
 
 fn resident_kib() -> usize {
     let statm = std::fs::read_to_string("/proc/self/statm").unwrap();
@@ -14,12 +16,7 @@ fn resident_kib() -> usize {
 
 #[test]
 fn dropped_models_release_their_code() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
-    let ir = check_file(&path, &Options::default())
-        .unwrap()
-        .1
-        .ir
-        .unwrap();
+    let ir = file_ir(&root().join("models/morphogen_growth.pm"));
     let specs = kernel_specs(&ir);
     let mut after_warmup = 0;
     for i in 0..1000 {

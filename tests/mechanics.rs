@@ -1,6 +1,9 @@
 //! The mechanics engine through its Rust API: relaxation, contact, momentum, division,
 //! growth from one cell, and bitwise determinism across thread counts.
 
+mod common;
+
+use common::{fresh_dir, root, with_threads};
 use polymorph::io::off;
 use polymorph::mechanics::contact;
 use polymorph::mechanics::forces::Walls;
@@ -8,7 +11,6 @@ use polymorph::mechanics::random::{Purpose, Streams, lognormal};
 use polymorph::mechanics::tissue::point_in_polygon;
 use polymorph::mechanics::topology::{divide, division_axis};
 use polymorph::mechanics::{CellInputs, Field, MechParams, Mechanics, PairField, Tissue};
-use std::path::Path;
 
 const DT: f64 = 1e-4;
 
@@ -375,7 +377,7 @@ fn no_vertex_inside_another_cell(t: &Tissue) -> Result<(), String> {
 
 #[test]
 fn growth_from_one_cell_to_t_10() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/single_cell.off");
+    let path = root().join("models/single_cell.off");
     let (off, _) = off::read_off(&path).unwrap();
     let mut t = Tissue::from_off(&off);
     let walls = Walls {
@@ -418,11 +420,7 @@ fn bitwise_identical_at_one_and_two_threads() {
         t
     };
     let run_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        with_threads(threads, || {
             let mut t = sheet();
             assert_eq!(t.cell_count(), 500);
             let mut m = Mechanics::new(MechParams::default(), None);
@@ -450,8 +448,7 @@ fn the_final_state_round_trips_through_off() {
     t.phase[4] = 1;
     let mut m = Mechanics::new(MechParams::default(), None);
     run(&mut m, &mut t, &CellInputs::defaults(0.5, 1e9), 200);
-    let dir = std::env::temp_dir().join(format!("pm-off-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = fresh_dir("off");
     let path = dir.join("final.off");
     off::write_off_file(&t.to_off(), &path).unwrap();
     let (back, warnings) = off::read_off(&path).unwrap();

@@ -1,22 +1,15 @@
 //! The bundled models: each checks cleanly, its typed IR is snapshot-tested, and the default
 //! scene's `polymorph check` report gives the figures physics.md and the seed program give.
 
+mod common;
+
+use common::binary::bin;
+use common::models::bundled;
+use common::{fresh_dir, root, write};
 use polymorph::ir::dump;
 use polymorph::lang::check::{Options, check_file};
 use polymorph::report;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn models() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "pm"))
-        .collect();
-    v.sort();
-    v
-}
+use std::path::Path;
 
 fn check(path: &Path) -> polymorph::ir::ModelIr {
     let (source, checked) = check_file(path, &Options::default()).unwrap();
@@ -35,7 +28,7 @@ fn check(path: &Path) -> polymorph::ir::ModelIr {
 
 #[test]
 fn every_bundled_model_checks_and_its_ir_is_stable() {
-    let models = models();
+    let models = bundled();
     assert!(
         models.len() >= 3,
         "the default scene, a Turing model and a chemotaxis model"
@@ -49,7 +42,7 @@ fn every_bundled_model_checks_and_its_ir_is_stable() {
 
 #[test]
 fn default_scene_figures() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let path = root().join("models/morphogen_growth.pm");
     let ir = check(&path);
     assert_eq!(
         (ir.domain.nx, ir.domain.ny, ir.domain.nodes()),
@@ -74,8 +67,8 @@ fn default_scene_figures() {
 
 #[test]
 fn check_command_reports_grid_steps_and_verdict() {
-    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+    let out = bin()
+        .current_dir(root())
         .args(["check", "models/morphogen_growth.pm"])
         .output()
         .unwrap();
@@ -98,7 +91,7 @@ fn check_command_reports_grid_steps_and_verdict() {
 
 #[test]
 fn set_overrides_a_param_and_everything_that_uses_it() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/morphogen_growth.pm");
+    let path = root().join("models/morphogen_growth.pm");
     let opts = Options {
         overrides: vec![("T".into(), 20.0)],
     };
@@ -111,19 +104,14 @@ fn set_overrides_a_param_and_everything_that_uses_it() {
 
 #[test]
 fn unstable_explicit_scheme_is_refused_by_check() {
-    let dir = tempdir();
-    let model = dir.join("fast.pm");
-    std::fs::write(
-        &model,
+    let dir = fresh_dir("check");
+    let model = write(
+        &dir,
+        "fast.pm",
         "model fast\ntime { dt = 1e-2; end = 1 }\ndomain { x = 0 .. 1; y = 0 .. 1; dx = 0.1 }\n\
          species c { diffusivity = 1; reaction = -300 * c }\n",
-    )
-    .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .arg("check")
-        .arg(&model)
-        .output()
-        .unwrap();
+    );
+    let out = bin().arg("check").arg(&model).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
     assert!(
@@ -139,16 +127,6 @@ fn unstable_explicit_scheme_is_refused_by_check() {
     assert!(stdout.contains("verdict    UNSTABLE"), "{stdout}");
 }
 
-fn tempdir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "polymorph-test-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// Writes `text` as `dir/name`, checks it with the binary (it must pass), and returns the
 /// listing line that starts with `label` (without it) and the checked IR.
 fn listing_line(
@@ -157,13 +135,8 @@ fn listing_line(
     text: &str,
     label: &str,
 ) -> (String, polymorph::ir::ModelIr) {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .arg("check")
-        .arg(&path)
-        .output()
-        .unwrap();
+    let path = write(dir, name, text);
+    let out = bin().arg("check").arg(&path).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{text}\n{stdout}{stderr}");
@@ -180,7 +153,7 @@ fn listing_line(
 /// default shown by its value, the IDW radius's, left out).
 #[test]
 fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
-    let dir = tempdir();
+    let dir = fresh_dir("check");
     let model = |numerics: &str| {
         format!(
             "model numerics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
@@ -218,7 +191,7 @@ fn check_prints_the_numerics_as_settings_that_read_back_to_the_same_numerics() {
 /// `mechanics` block gives the same constants.
 #[test]
 fn check_names_the_mechanics_constants_the_model_changes() {
-    let dir = tempdir();
+    let dir = fresh_dir("check");
     let check = |mechanics: &str, name: &str| {
         let text = format!(
             "model mechanics_words\ntime {{ dt = 1e-4; end = 0.01; frames = 10 }}\n\
@@ -256,7 +229,7 @@ fn check_names_the_mechanics_constants_the_model_changes() {
 /// scene: each file is models/morphogen_growth.pm with exactly its documented edits.
 #[test]
 fn the_seed_comparison_models_are_the_default_scene_with_one_change_each() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = root();
     let default = std::fs::read_to_string(root.join("models/morphogen_growth.pm")).unwrap();
     let body = &default[default.find("model morphogen_growth").unwrap()..];
     let edit = |text: &str, old: &str, new: &str| {
@@ -357,7 +330,7 @@ fn the_seed_comparison_models_are_the_default_scene_with_one_change_each() {
 #[test]
 fn check_lists_the_output_fields() {
     let (line, _) = listing_line(
-        &tempdir(),
+        &fresh_dir("check"),
         "output_fields.pm",
         "model output_fields\ntime { dt = 1e-4; end = 0.01; frames = 10 }\n\
          domain { x = -3 .. 3; y = -3 .. 3; dx = 0.1 }\n\

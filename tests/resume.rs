@@ -3,26 +3,22 @@
 //! run, and an edited run.json. Each is refused with exit 1 and an `error:` plus `help:`,
 //! never a hang, a panic or a silently different run.
 
+mod common;
+
+use common::binary::{bin, stderr};
+use common::{root, scratch};
 use polymorph::hash::fnv1a64_bits;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/run_models")
-        .join(name)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pm-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    root().join("tests/run_models").join(name)
 }
 
 /// `polymorph run ARGS`, killed after 30 s (a hang fails the test instead of blocking it).
 fn run(args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_polymorph"))
+    let mut child = bin()
         .arg("run")
         .args(args)
         .stdout(Stdio::piped())
@@ -39,10 +35,6 @@ fn run(args: &[&str]) -> Output {
         std::thread::sleep(Duration::from_millis(5));
     }
     child.wait_with_output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// A finished short run of `coupled.pm` in a fresh folder (its checkpoint at the last frame).

@@ -1,46 +1,20 @@
 //! `polymorph run` end to end: resume after a kill, thread-count independence, the plan's
 //! counters, and every failure's exit code and message.
 
+mod common;
+
+use common::binary::{bin, rows, run, stderr};
+use common::{root, scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_polymorph"))
-}
-
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/run_models")
-        .join(name)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pm-run-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    bin()
-        .arg("run")
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    root().join("tests/run_models").join(name)
 }
 
 fn read(dir: &Path, file: &str) -> Vec<u8> {
     std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{}/{file}: {e}", dir.display()))
-}
-
-fn rows(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("summary.csv"))
-        .map(|s| s.lines().count().saturating_sub(1))
-        .unwrap_or(0)
 }
 
 #[test]
@@ -239,33 +213,19 @@ fn bad_inputs_exit_with_their_codes() {
     assert!(!d.exists(), "nothing is created for an invalid model");
 
     let sheet = model("sheet.pm");
-    let o = run(&[
-        sheet.to_str().unwrap(),
-        "-o",
-        d.to_str().unwrap(),
-        "--set",
-        "Q=1",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("`Q`"), "{}", stderr(&o));
-    let o = run(&[
-        sheet.to_str().unwrap(),
-        "-o",
-        d.to_str().unwrap(),
-        "--set",
-        "T=abc",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("not a number"), "{}", stderr(&o));
-    let o = run(&[
-        sheet.to_str().unwrap(),
-        "-o",
-        d.to_str().unwrap(),
-        "--frames",
-        "7",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--frames 7"), "{}", stderr(&o));
+    for (extra, code, says) in [
+        (["--set", "Q=1"], 1, "`Q`"),
+        (["--set", "T=abc"], 2, "not a number"),
+        (["--frames", "7"], 2, "--frames 7"),
+    ] {
+        let o = run(&[
+            &[sheet.to_str().unwrap(), "-o", d.to_str().unwrap()],
+            &extra[..],
+        ]
+        .concat());
+        assert_eq!(o.status.code(), Some(code));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
     let o = run(&["--resume", d.join("nowhere").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4));
     assert!(stderr(&o).contains("cannot resume"), "{}", stderr(&o));
@@ -543,9 +503,8 @@ fn each_scene_runs_only_the_effects_it_needs() {
         assert_eq!(c[stage], 0, "{stage} ran without a tissue");
     }
     // The default scene: scatter and gather every step, but no species is advected.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let c = counters(
-        &root.join("models/morphogen_growth.pm"),
+        &root().join("models/morphogen_growth.pm"),
         &["--end", "0.01", "--frames", "1"],
         "plan-mg",
     );
@@ -564,7 +523,7 @@ fn each_scene_runs_only_the_effects_it_needs() {
     assert_eq!(c["velocity"], 101);
     // A chemistry step of 1e-3 with dt = 1e-4: one chemistry step per 10 mechanics steps.
     let c = counters(
-        &root.join("models/turing_sheet.pm"),
+        &root().join("models/turing_sheet.pm"),
         &["--end", "0.01", "--frames", "1"],
         "plan-turing",
     );

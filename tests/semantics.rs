@@ -3,25 +3,15 @@
 //! the cells get the cells. Each case is a small model whose right answer follows from the
 //! language reference (docs/language.md) by hand.
 
+mod common;
+
+use common::binary::{run as run_binary, stderr};
+use common::models::engine;
+use common::{scratch, write};
 use polymorph::io::vtk_read::{read_vtp, read_vts};
-use polymorph::lang::check::{Options, check_source};
 use polymorph::sim::engine::Engine;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn engine(source: &str) -> Engine {
-    let file = root().join("models/inline.pm");
-    let checked = check_source(source, &file, &Options::default());
-    let ir = checked
-        .ir
-        .unwrap_or_else(|| panic!("model does not check: {:?}", checked.diagnostics));
-    Engine::new(ir, 1, true).unwrap()
-}
 
 fn advance(e: &mut Engine, steps: usize) {
     for _ in 0..steps {
@@ -32,28 +22,22 @@ fn advance(e: &mut Engine, steps: usize) {
 /// Runs the model with the binary into a fresh folder (JIT, or the interpreter with
 /// `--no-jit`) and returns the folder.
 fn run(name: &str, source: &str, extra: &[&str]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("pm-semantics-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let model = dir.join("model.pm");
-    std::fs::write(&model, source).unwrap();
+    let dir = scratch(name);
+    let model = write(&dir, "model.pm", source);
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .args([
-            "run",
-            model.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{name}: {}",
-        String::from_utf8_lossy(&o.stderr)
+    let o = run_binary(
+        &[
+            &[
+                model.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+            extra,
+        ]
+        .concat(),
     );
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
     out
 }
 
@@ -85,7 +69,7 @@ rules { type = q; growth_rate = G; max_area = 5; acceleration = vec(2000, 0) }
 
 #[test]
 fn rules_that_are_all_constants_are_applied_from_the_first_step() {
-    let mut e = engine(CONSTANT_RULES);
+    let mut e = engine(CONSTANT_RULES, 1);
     assert!(
         !e.plan.cell_rules,
         "the case needs every rule folded: {:?}",
@@ -119,8 +103,8 @@ fn a_folded_rule_gives_the_same_run_as_the_same_rule_computed() {
     let computed = CONSTANT_RULES
         .replace("max_area = 5", "max_area = 5 + 0 * cell.area")
         .replace("model constant_rules", "model computed_rules");
-    let mut a = engine(CONSTANT_RULES);
-    let mut b = engine(&computed);
+    let mut a = engine(CONSTANT_RULES, 1);
+    let mut b = engine(&computed, 1);
     assert!(b.plan.cell_rules, "the second model computes its rules");
     advance(&mut a, 10);
     advance(&mut b, 10);
@@ -148,7 +132,7 @@ output { cells = [m, ke]; grid = [ke] }
 fn a_cell_rule_reads_a_kinetic_coefficient_given_by_an_expression() {
     // ke = 2 m = 14, so max_area = 15: the cell (area about pi) must not divide. Read as 0
     // (max_area 1), it divided at the first step.
-    let mut e = engine(KINETIC_EXPRESSION);
+    let mut e = engine(KINETIC_EXPRESSION, 1);
     advance(&mut e, 20);
     assert_eq!(e.tissue.cell_count(), 1, "the cell divided");
     let col = e.layout.rule("max_area").expect("a max_area column");
@@ -189,7 +173,7 @@ contact {{ adhesion = {rule} }}
         )
     };
     let gap = |rule: &str| {
-        let mut e = engine(&source(rule));
+        let mut e = engine(&source(rule), 1);
         advance(&mut e, 300);
         let t = &e.tissue;
         let (ra, rb) = (t.range(0), t.range(1));
@@ -269,6 +253,7 @@ tissue { none }
 species q { reaction = Q }
 event z at 0 { set Q = 100 }
 ",
+        1,
     );
     assert_eq!(param(&e, "Q"), 100.0, "not fired at t = 0");
     for k in 1..=3 {
@@ -293,6 +278,7 @@ species q { reaction = A + B }
 event a at 0.35 { set A = 1 }
 event b at 0.3 { set B = 1 }
 ",
+        1,
     );
     for step in 1..=5 {
         e.advance().unwrap();
@@ -322,6 +308,7 @@ species s { }
 output { grid = [parent] }
 event cut at 1e-3 { remove cells where cell.index < 4 }
 ",
+        1,
     );
     for _ in 0..10 {
         e.advance().unwrap();
@@ -362,6 +349,7 @@ domain { x = -4 .. 4; y = -4 .. 4; dx = 0.5 }
 tissue { hexagonal(rows: 2, cols: 1, size: 1) }
 cells { max_area = 2; growth_rate = 0; mot ~ uniform(min: 0, max: 1) }
 ",
+        1,
     );
     let col = e.layout.attr[2];
     let before = e.tissue.columns[col].clone();
@@ -495,8 +483,9 @@ fn a_species_carried_by_a_growing_moving_tissue_keeps_its_amount_in_a_closed_box
         ("minmod", "bilinear"),
         ("central", "idw"),
     ] {
-        let mut e = engine(&format!(
-            "model carried
+        let mut e = engine(
+            &format!(
+                "model carried
 time {{ dt = 1e-4; steps = 3000; frames = 1 }}
 domain {{ x = -4 .. 4; y = -3 .. 3; dx = 0.1 }}
 tissue {{ hexagonal(rows: 2, cols: 2, size: 0.8) }}
@@ -505,7 +494,9 @@ species s {{ diffusivity = 0; advection = on; initial = if inside {{ 1 + x }} el
 rules {{ acceleration = vec(30, 5) }}
 numerics {{ advection = {advection}; velocity_outside = {outside} }}
 "
-        ));
+            ),
+            1,
+        );
         let (m0, x0, _) = amount_and_centre(&e);
         let cells0 = e.tissue.cell_count();
         advance(&mut e, 3000);
@@ -527,8 +518,9 @@ numerics {{ advection = {advection}; velocity_outside = {outside} }}
 /// mass of the species inside it moved, how far the cell moved, and the relative change of
 /// the species' amount.
 fn sliding(dx: f64, outside: &str, steps: usize) -> (f64, f64, f64) {
-    let mut e = engine(&format!(
-        "model sliding
+    let mut e = engine(
+        &format!(
+            "model sliding
 time {{ dt = 1e-4; steps = {steps}; frames = 1 }}
 domain {{ x = -4 .. 4; y = -2 .. 2; dx = {dx} }}
 tissue {{ circle(radius: 1, vertices: 40) }}
@@ -537,7 +529,9 @@ species s {{ diffusivity = 0; advection = on; initial = if inside {{ 1 }} else {
 rules {{ acceleration = vec(40, 0) }}
 numerics {{ advection = van_leer; velocity_outside = {outside} }}
 "
-    ));
+        ),
+        1,
+    );
     let (m0, x0, y0) = amount_and_centre(&e);
     let (cx0, _) = tissue_centre(&e);
     advance(&mut e, steps);

@@ -4,56 +4,22 @@
 //! the default scene and of a Turing model, and an exploding reaction. Each test names the
 //! property it asserts.
 
-use polymorph::chemistry::{
-    Chemistry, Grid, NodeValues, Schemes, SpeciesInputs, StepInputs, Velocity,
-};
+mod common;
+
+use common::binary::run;
+use common::models::engine;
+use common::numerics::{Advection, range, step_profile};
+use common::{root, scratch, write};
+use polymorph::chemistry::{Chemistry, Grid, NodeValues, Schemes, SpeciesInputs, StepInputs};
 use polymorph::coupling::{Coupling, GridGeometry, NO_PARENT, interpolate};
 use polymorph::ir::model::{AdvectionScheme, DiffusionScheme};
-use polymorph::lang::check::{Options, check_source};
 use polymorph::mechanics::forces::Walls;
 use polymorph::mechanics::random::{Purpose, Streams, lognormal};
 use polymorph::mechanics::tissue::{point_in_polygon, polygon_area};
 use polymorph::mechanics::{CellInputs, Field, MechParams, Mechanics, Tissue};
 use polymorph::sim::engine::Engine;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const DT: f64 = 1e-4;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// An engine for a model text; `load` paths are relative to `models/`.
-fn engine(source: &str, seed: u64) -> Engine {
-    let file = root().join("models/inline.pm");
-    let checked = check_source(source, &file, &Options::default());
-    let ir = checked
-        .ir
-        .unwrap_or_else(|| panic!("model does not check: {:?}", checked.diagnostics));
-    Engine::new(ir, seed, true).unwrap()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pm-stability-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn run_binary(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_polymorph"))
-        .arg("run")
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn range(v: &[f64]) -> (f64, f64) {
-    v.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        })
-}
 
 fn field(e: &Engine, s: usize) -> &[f64] {
     e.grid.as_ref().expect("a grid").chem.concentration(s)
@@ -80,11 +46,9 @@ numerics {{ {numerics} }}
 #[test]
 fn stiff_decay_explicit_is_refused_before_running() {
     let d = scratch("stiff");
-    std::fs::create_dir_all(&d).unwrap();
-    let file = d.join("stiff.pm");
-    std::fs::write(&file, stiff_model("reaction = explicit")).unwrap();
+    let file = write(&d, "stiff.pm", &stiff_model("reaction = explicit"));
     let out = d.join("out");
-    let o = run_binary(&[
+    let o = run(&[
         file.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
@@ -279,39 +243,10 @@ fn diffusivity_contrast_1e4_is_bounded_and_conserves_mass() {
 
 /// Advects f with v = (1, 0) at cell Peclet number v dx / D = 100 to t = 4 on [0, 10].
 fn advect_pe100(scheme: AdvectionScheme, f: fn(f64) -> f64) -> Vec<f64> {
-    let (cells, v, t_end) = (200, 1.0, 4.0);
-    let dx = 10.0 / cells as f64;
-    let d = v * dx / 100.0;
-    let g = Grid::new(cells + 1, 3, 0.0, 0.0, dx, 1.0).unwrap();
-    let mut chem = Chemistry::new(
-        g,
-        Schemes {
-            advection: scheme,
-            ..Schemes::default()
-        },
-        1,
-    );
-    chem.fill(0, |x, _| f(x));
-    let vx = vec![v; g.nodes()];
-    let vy = vec![0.0; g.nodes()];
-    let mut sp = SpeciesInputs::uniform(d);
-    sp.advected = true;
-    let inputs = StepInputs {
-        species: vec![sp],
-        velocity: Some(Velocity { vx: &vx, vy: &vy }),
-    };
-    // Courant number 0.4: within the limited schemes' advection limit of 1/2.
-    let steps = (t_end * v / (0.4 * dx)).round() as usize;
-    assert_eq!(
-        chem.substeps(t_end / steps as f64, &["c"], &inputs, false),
-        Ok(1)
-    );
-    chem.advance(t_end, steps, &inputs, None).unwrap();
-    chem.concentration(0).to_vec()
-}
-
-fn step_profile(x: f64) -> f64 {
-    if (1.0..=3.0).contains(&x) { 1.0 } else { 0.0 }
+    // dx = 0.05. Courant number 0.4: within the limited schemes' advection limit of 1/2.
+    let problem = Advection::new(scheme, 1.0 * 0.05 / 100.0, f, 0.4);
+    assert_eq!(problem.substeps(), Ok(1));
+    problem.run().c
 }
 
 fn narrow_bump(x: f64) -> f64 {
@@ -854,7 +789,7 @@ species w {
 fn an_exploding_reaction_stops_with_exit_3_and_no_field_of_nan() {
     let d = scratch("explode");
     let model = root().join("tests/run_models/explode.pm");
-    let o = run_binary(&[
+    let o = run(&[
         model.to_str().unwrap(),
         "-o",
         d.to_str().unwrap(),

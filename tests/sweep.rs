@@ -2,32 +2,16 @@
 //! the bitwise rerun of one of its runs alone, a sweep killed part-way and resumed, the SLURM
 //! script (run by hand, task by task, as SLURM would), failed, running and missing runs.
 
+mod common;
+
+use common::binary::{bin, polymorph, rows, stderr};
+use common::{root, scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_polymorph"))
-}
-
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/sweep_models")
-        .join(name)
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pm-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn polymorph(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    root().join("tests/sweep_models").join(name)
 }
 
 fn s(p: &Path) -> &str {
@@ -51,12 +35,6 @@ fn collect(dir: &Path, extra: &[&str]) -> (String, String) {
     assert!(o.status.success(), "collect: {}", stderr(&o));
     let report = stderr(&o);
     (String::from_utf8(o.stdout).unwrap(), report)
-}
-
-fn rows(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("summary.csv"))
-        .map(|s| s.lines().count().saturating_sub(1))
-        .unwrap_or(0)
 }
 
 fn finished(dir: &Path) -> bool {
