@@ -1,6 +1,9 @@
+pub mod atomic;
 pub mod cells;
 pub mod off;
 pub mod render;
+#[cfg(test)]
+mod scratch;
 pub mod vtk;
 pub mod vtk_read;
 mod xml;

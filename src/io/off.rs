@@ -27,11 +27,10 @@
 //! Numbering in messages: vertices and faces are numbered from 0, in file
 //! order, like the vertex indices in the face lines; line numbers start at 1.
 
-use std::ffi::OsString;
+use super::atomic::ReplaceError;
 use std::fmt::{self, Write as _};
 use std::io::{self, Write as _};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 mod tissue;
 
@@ -901,58 +900,34 @@ pub fn write_off(t: &OffTissue) -> String {
     s
 }
 
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
 /// Writes [`write_off`]'s text to `path` atomically: the text goes to a
 /// temporary file in the same folder, which is then renamed over `path`.
 pub fn write_off_file(t: &OffTissue, path: &Path) -> io::Result<()> {
-    let context = |e: io::Error| {
-        io::Error::new(
+    let written = super::atomic::replace(path, |w| w.write_all(write_off(t).as_bytes()));
+    written.map_err(|e| match e {
+        ReplaceError::NoFileName => io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "cannot write tissue file {}: not a file path",
+                path.display()
+            ),
+        ),
+        ReplaceError::Io(e) => io::Error::new(
             e.kind(),
             format!(
                 "cannot write tissue file {}: {}",
                 path.display(),
                 io_reason(&e)
             ),
-        )
-    };
-    let Some(name) = path.file_name() else {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!(
-                "cannot write tissue file {}: not a file path",
-                path.display()
-            ),
-        ));
-    };
-    let mut tmp_name = OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(
-        ".{}.{}.tmp",
-        std::process::id(),
-        TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp = path.with_file_name(tmp_name);
-    let result = (|| {
-        let mut file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        file.write_all(write_off(t).as_bytes())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(context)
+        ),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+    use std::ffi::OsString;
 
     const SQUARE: &str = "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
 

@@ -27,11 +27,10 @@
 //! created: array lengths that do not match the mesh, empty, duplicate or
 //! unrepresentable names, and non-finite times are `InvalidInput` errors.
 
-use std::ffi::OsString;
-use std::fs::{File, OpenOptions};
+use super::atomic::{self, ReplaceError};
+use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A set of polygons in flat, contiguous arrays: polygon `p`'s vertices are
 /// `x[offsets[p]..offsets[p+1]]` (and the same range of `y`), in order.
@@ -567,8 +566,6 @@ impl<W: Write> Base64Encoder<W> {
 // ---------------------------------------------------------------------------
 // Atomic file replacement
 
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
 /// Puts `e` in the words "cannot write {what} {path}: {reason}".
 fn context(path: &Path, what: &str, e: io::Error) -> io::Error {
     io::Error::new(
@@ -577,106 +574,26 @@ fn context(path: &Path, what: &str, e: io::Error) -> io::Error {
     )
 }
 
-/// Writes what `body` writes to a temporary file next to `path`, syncs it to
-/// disk and renames it over `path`; removes the temporary file on error.
+/// [`atomic::replace`] with the error naming `what` and `path`.
 fn write_atomically(
     path: &Path,
     what: &str,
     body: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> io::Result<()> {
-    let Some(name) = path.file_name() else {
-        return Err(context(
+    atomic::replace(path, body).map_err(|e| match e {
+        ReplaceError::NoFileName => context(
             path,
             what,
             invalid("the path does not name a file".to_string()),
-        ));
-    };
-    let mut tmp_name = OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(
-        ".{}.{}.tmp",
-        std::process::id(),
-        TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp = path.with_file_name(tmp_name);
-    let result = (|| {
-        let file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
-        let mut w = BufWriter::with_capacity(1 << 16, file);
-        body(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, path)
-    })();
-    match result {
-        Ok(()) => {
-            sync_parent(path);
-            Ok(())
-        }
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(context(path, what, e))
-        }
-    }
-}
-
-/// Best effort: makes the rename itself durable by syncing the folder.
-fn sync_parent(path: &Path) {
-    #[cfg(unix)]
-    {
-        let parent = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        if let Ok(dir) = File::open(parent) {
-            let _ = dir.sync_all();
-        }
-    }
-    #[cfg(not(unix))]
-    let _ = path;
+        ),
+        ReplaceError::Io(e) => context(path, what, e),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
-
-    // ----- a temporary folder, removed on drop -----
-
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(tag: &str) -> Self {
-            static N: AtomicU64 = AtomicU64::new(0);
-            let p = std::env::temp_dir().join(format!(
-                "polymorph-vtk-{tag}-{}-{}",
-                std::process::id(),
-                N.fetch_add(1, Ordering::Relaxed)
-            ));
-            let _ = std::fs::remove_dir_all(&p);
-            std::fs::create_dir_all(&p).unwrap();
-            TempDir(p)
-        }
-
-        fn path(&self, name: &str) -> PathBuf {
-            self.0.join(name)
-        }
-
-        fn entries(&self) -> Vec<String> {
-            let mut v: Vec<String> = std::fs::read_dir(&self.0)
-                .unwrap()
-                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect();
-            v.sort();
-            v
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+    use crate::io::scratch::TempDir;
 
     // ----- a minimal, strict XML reader -----
 
