@@ -3,12 +3,12 @@
 
 mod common;
 
+use common::tissue::first_overlap;
 use common::{fresh_dir, root, with_threads};
 use polymorph::io::off;
 use polymorph::mechanics::contact;
 use polymorph::mechanics::forces::Walls;
 use polymorph::mechanics::random::{Purpose, Streams, lognormal};
-use polymorph::mechanics::tissue::point_in_polygon;
 use polymorph::mechanics::topology::{divide, division_axis};
 use polymorph::mechanics::{CellInputs, Field, MechParams, Mechanics, PairField, Tissue};
 
@@ -344,37 +344,6 @@ fn grow(t: &mut Tissue, steps: usize, frame: usize, walls: Option<Walls>) -> Vec
     counts
 }
 
-fn no_vertex_inside_another_cell(t: &Tissue) -> Result<(), String> {
-    let bbox: Vec<(f64, f64, f64, f64)> = (0..t.cell_count())
-        .map(|p| {
-            let r = t.range(p);
-            let xs = &t.x[r.clone()];
-            let ys = &t.y[r];
-            (
-                xs.iter().cloned().fold(f64::MAX, f64::min),
-                xs.iter().cloned().fold(f64::MIN, f64::max),
-                ys.iter().cloned().fold(f64::MAX, f64::min),
-                ys.iter().cloned().fold(f64::MIN, f64::max),
-            )
-        })
-        .collect();
-    for p in 0..t.cell_count() {
-        for v in t.range(p) {
-            for q in 0..t.cell_count() {
-                let b = bbox[q];
-                if q == p || t.x[v] < b.0 || t.x[v] > b.1 || t.y[v] < b.2 || t.y[v] > b.3 {
-                    continue;
-                }
-                let r = t.range(q);
-                if point_in_polygon(&t.x[r.clone()], &t.y[r], t.x[v], t.y[v]) {
-                    return Err(format!("vertex {v} of cell {p} lies inside cell {q}"));
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
 #[test]
 fn growth_from_one_cell_to_t_10() {
     let path = root().join("models/single_cell.off");
@@ -403,7 +372,7 @@ fn growth_from_one_cell_to_t_10() {
         "total area {area} vs target {target}"
     );
     assert!(counts.windows(2).all(|w| w[1] >= w[0]), "no cell is lost");
-    no_vertex_inside_another_cell(&t).unwrap();
+    assert_eq!(first_overlap(&t), None);
     for p in 0..t.cell_count() {
         assert!(t.area(p) > 0.0, "every cell stays counter-clockwise");
     }

@@ -9,13 +9,14 @@ mod common;
 use common::binary::run;
 use common::models::engine;
 use common::numerics::{Advection, range, step_profile};
+use common::tissue::first_overlap;
 use common::{root, scratch, write};
 use polymorph::chemistry::{Chemistry, Grid, NodeValues, Schemes, SpeciesInputs, StepInputs};
 use polymorph::coupling::{Coupling, GridGeometry, NO_PARENT, interpolate};
 use polymorph::ir::model::{AdvectionScheme, DiffusionScheme};
 use polymorph::mechanics::forces::Walls;
 use polymorph::mechanics::random::{Purpose, Streams, lognormal};
-use polymorph::mechanics::tissue::{point_in_polygon, polygon_area};
+use polymorph::mechanics::tissue::polygon_area;
 use polymorph::mechanics::{CellInputs, Field, MechParams, Mechanics, Tissue};
 use polymorph::sim::engine::Engine;
 
@@ -276,32 +277,6 @@ fn advection_at_cell_peclet_100_upwind_and_limited_schemes_stay_bounded() {
 
 // ---------------------------------------------------------------------------------------
 // Mechanics: geometry checks
-
-/// Vertex v of some cell lies inside another cell (bounding boxes first).
-fn first_overlap(t: &Tissue) -> Option<String> {
-    let bbox: Vec<(f64, f64, f64, f64)> = (0..t.cell_count())
-        .map(|p| {
-            let r = t.range(p);
-            let (lx, hx) = range(&t.x[r.clone()]);
-            let (ly, hy) = range(&t.y[r]);
-            (lx, hx, ly, hy)
-        })
-        .collect();
-    for p in 0..t.cell_count() {
-        for v in t.range(p) {
-            for (q, b) in bbox.iter().enumerate() {
-                if q == p || t.x[v] < b.0 || t.x[v] > b.1 || t.y[v] < b.2 || t.y[v] > b.3 {
-                    continue;
-                }
-                let r = t.range(q);
-                if point_in_polygon(&t.x[r.clone()], &t.y[r], t.x[v], t.y[v]) {
-                    return Some(format!("vertex {v} of cell {p} lies inside cell {q}"));
-                }
-            }
-        }
-    }
-    None
-}
 
 /// Every coordinate finite and every cell counter-clockwise (positive signed area).
 fn finite_and_counter_clockwise(t: &Tissue) -> Result<(), String> {

@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests. Each file under `tests/` is a crate of its own and
 //! takes these with `mod common;`: the crate root and scratch folders here, the binary in
 //! [`binary`], model text and files in [`models`], error measures and exact solutions in
-//! [`numerics`].
+//! [`numerics`], geometry checks in [`tissue`].
 
 // Each test crate uses only some of the helpers.
 #![allow(dead_code)]
@@ -9,6 +9,7 @@
 pub mod binary;
 pub mod models;
 pub mod numerics;
+pub mod tissue;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
