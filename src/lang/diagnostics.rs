@@ -2,6 +2,7 @@
 //! through miette with the file name, line and column and the source line underlined.
 
 use super::ast::Span;
+use super::excerpt::{self, Excerpt};
 use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, Severity};
 use std::fmt;
 
@@ -75,16 +76,26 @@ impl Diagnostic {
     }
 }
 
+/// The text a diagnostic is shown in: the whole model, or an excerpt of it when a line it
+/// points into is too long to show.
+#[derive(Debug)]
+enum Shown {
+    Whole(NamedSource<String>),
+    Excerpt(Excerpt),
+}
+
 /// A diagnostic bound to its source, in the shape miette renders.
 #[derive(Debug)]
 struct Report<'a> {
     diag: &'a Diagnostic,
-    source: NamedSource<String>,
+    source: Shown,
+    /// The source's length: labels are clamped to it.
+    len: usize,
 }
 
 impl fmt::Display for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.diag.message)
+        f.write_str(&clip_quotes(&self.diag.message))
     }
 }
 
@@ -104,32 +115,70 @@ impl miette::Diagnostic for Report<'_> {
         self.diag
             .help
             .as_ref()
-            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+            .map(|h| Box::new(clip_quotes(h)) as Box<dyn fmt::Display>)
     }
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
         self.diag.primary.as_ref()?;
-        Some(&self.source)
+        Some(match &self.source {
+            Shown::Whole(s) => s,
+            Shown::Excerpt(e) => e,
+        })
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         let primary = self.diag.primary.as_ref()?;
-        let len = self.source.inner().len();
-        let clamp = |s: Span| {
+        let len = self.len;
+        let place = |s: Span| {
             let start = s.start.min(len);
-            let end = s.end.clamp(start, len);
-            (start, end - start)
+            let s = Span::new(start, s.end.clamp(start, len));
+            match &self.source {
+                Shown::Whole(_) => (s.start, s.end - s.start),
+                Shown::Excerpt(e) => e.span(s),
+            }
         };
+        let text = |l: &Label| Some(clip_quotes(&l.text)).filter(|t| !t.is_empty());
         let mut labels = vec![LabeledSpan::new_primary_with_span(
-            Some(primary.text.clone()).filter(|t| !t.is_empty()),
-            clamp(primary.span),
+            text(primary),
+            place(primary.span),
         )];
         for l in &self.diag.secondary {
-            labels.push(LabeledSpan::new_with_span(
-                Some(l.text.clone()).filter(|t| !t.is_empty()),
-                clamp(l.span),
-            ));
+            labels.push(LabeledSpan::new_with_span(text(l), place(l.span)));
         }
         Some(Box::new(labels.into_iter()))
     }
+}
+
+/// The longest text in backticks a message shows whole; a longer one (a name of 70,000
+/// characters) is shown by its start and end.
+const QUOTED: usize = 60;
+
+/// `text` with every backtick-quoted part longer than [`QUOTED`] characters cut in the middle,
+/// and its length said after it.
+fn clip_quotes(text: &str) -> String {
+    if text.len() <= QUOTED {
+        return text.to_string();
+    }
+    let parts: Vec<&str> = text.split('`').collect();
+    let mut out = String::with_capacity(text.len().min(4096));
+    let mut note = None;
+    for (i, part) in parts.iter().enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if let Some(n) = note.take() {
+            out.push_str(&format!(" ({n} characters)"));
+        }
+        let n = part.chars().count();
+        // Odd parts are quoted, when a backtick closes them.
+        if i % 2 == 1 && i + 1 < parts.len() && n > QUOTED {
+            out.extend(part.chars().take(QUOTED / 2));
+            out.push('…');
+            out.extend(part.chars().skip(n - 10));
+            note = Some(n);
+        } else {
+            out.push_str(part);
+        }
+    }
+    out
 }
 
 /// Renders diagnostics as text. Plain (no colour) output is stable and is what snapshot
@@ -154,9 +203,21 @@ impl Renderer {
         }
     }
     pub fn render(&self, diag: &Diagnostic, file: &str, source: &str) -> String {
+        let spans: Vec<Span> = diag
+            .primary
+            .iter()
+            .chain(&diag.secondary)
+            .map(|l| l.span)
+            .collect();
+        let shown = if excerpt::fits(source, &spans) {
+            Shown::Whole(NamedSource::new(file, source.to_string()))
+        } else {
+            Shown::Excerpt(Excerpt::new(file, source, &spans))
+        };
         let report = Report {
             diag,
-            source: NamedSource::new(file, source.to_string()),
+            source: shown,
+            len: source.len(),
         };
         let mut out = String::new();
         if self.handler.render_report(&mut out, &report).is_err() {

@@ -3,4 +3,5 @@
 pub mod ast;
 pub mod check;
 pub mod diagnostics;
+mod excerpt;
 pub mod parse;

@@ -35,9 +35,9 @@ pub(super) fn misplaced_if(file: Pair<Rule>, source: &str) -> Option<Diagnostic>
             | Rule::add_expr
             | Rule::mul_expr
             | Rule::pow_expr => {
-                // Operands and operators alternate; every operand but the last is followed by
-                // an operator.
-                for pair in children.windows(2).step_by(2) {
+                // Every operand but the last is followed by an operator (in a chain of `^`,
+                // unary operators may come between an operator and its operand).
+                for pair in children.windows(2).filter(|w| is_operator(w[1].as_rule())) {
                     if let Some(i) = trailing_if(&pair[0]) {
                         return Some(operator_after_if(&i, &pair[1], source));
                     }
@@ -73,6 +73,13 @@ pub(super) fn misplaced_if(file: Pair<Rule>, source: &str) -> Option<Diagnostic>
         }
     }
     None
+}
+
+fn is_operator(rule: Rule) -> bool {
+    matches!(
+        rule,
+        Rule::or_op | Rule::and_op | Rule::cmp_op | Rule::add_op | Rule::mul_op | Rule::pow_op
+    )
 }
 
 /// The `if` that ends `pair`, when nothing closes it: `1 + if c { a } else { b }`.

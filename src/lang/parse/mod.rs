@@ -7,6 +7,7 @@
 mod error;
 mod grammar;
 mod hints;
+mod limits;
 mod misplaced;
 mod scan;
 mod tree;
@@ -22,13 +23,19 @@ use misplaced::{keyword_in_expression, misplaced_if, misplaced_model, unclosed_b
 use pest::Parser;
 use tree::{first, ident, item};
 
-/// Deeper nesting than this is refused before parsing, so that no input can exhaust the stack.
-const MAX_NESTING: usize = 64;
-/// The deepest expression the later stages (checker, lowering, code generation, interpreter)
-/// walk: they recurse, and chains of a few thousand operators overflow a thread's stack.
+/// Brackets and `if` conditions nested deeper than this are refused before parsing: the
+/// parser recurses once per level, and this bound keeps it within a small thread's stack.
+pub const MAX_NESTING: usize = 64;
+/// The deepest expression the later stages walk recursively (the checker's lowering, and the
+/// syntax tree's own drop, clone and comparison). The tree walk never builds a deeper one.
 pub const MAX_DEPTH: usize = 1000;
-/// Bound on the parser's work, so that no input can make it run for long.
-const CALL_LIMIT: usize = 20_000_000;
+/// The most tokens a model may have: the parser keeps some 20 entries per token, so this
+/// bounds its memory (about 1 GB) before it starts.
+pub const MAX_TOKENS: usize = 2_000_000;
+/// Bound on the parser's work per byte of text, so that no input can make it run for long.
+const CALLS_PER_BYTE: usize = 50;
+/// The least bound on the parser's work, for short files.
+const MIN_CALLS: usize = 20_000_000;
 
 pub fn parse(source: &str) -> Result<Model, Diagnostic> {
     // Windows editors start UTF-8 files with a byte order mark: three bytes of spaces in its
@@ -41,12 +48,18 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
         }
         None => source,
     };
-    check_nesting(source)?;
-    pest::set_call_limit(std::num::NonZeroUsize::new(CALL_LIMIT));
+    if let Some(excess) = limits::first_excess(source) {
+        return Err(limits::excess_error(excess));
+    }
+    let calls = MIN_CALLS.max(CALLS_PER_BYTE.saturating_mul(source.len()));
+    pest::set_call_limit(std::num::NonZeroUsize::new(calls));
     // Also track the literal tokens tried at the furthest position (`else`, `}`, ...), so
     // that a syntax error can name them.
     pest::set_error_detail(true);
     let mut pairs = PmParser::parse(Rule::file, source).map_err(|e| {
+        if let Some(d) = out_of_work(&e, source, calls) {
+            return d;
+        }
         let d = syntax_error(&e, source, 0);
         let at = d.primary.as_ref().map_or(0, |l| l.span.start);
         unclosed_block(source, at).unwrap_or(d)
@@ -62,7 +75,7 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
         name: None,
         items: Vec::new(),
     };
-    tree::reset_deepest();
+    tree::reset_too_deep();
     for pair in file.into_inner() {
         match pair.as_rule() {
             Rule::model_decl => model.name = Some(ident(first(pair))),
@@ -76,39 +89,45 @@ pub fn parse(source: &str) -> Result<Model, Diagnostic> {
             _ => model.items.push(item(pair)),
         }
     }
-    let (depth, span) = tree::deepest();
-    if depth > MAX_DEPTH {
+    if let Some((depth, at)) = tree::too_deep() {
         return Err(Diagnostic::error(
-            "pm::syntax",
+            "pm::too-deep",
             format!("an expression nested {depth} deep, more than the {MAX_DEPTH} allowed"),
         )
-        .at(Span::new(span.start, span.start + 1), "this expression")
+        .at(at, format!("level {} is here", MAX_DEPTH + 1))
         .help(
-            "each operator, call or `if` adds a level: split the expression into `param`s, or \
-             sum fewer terms in one expression",
+            "each operator, call or `if` adds a level (a sum of 1,000 terms is 1,000 deep): \
+             split the expression into `param`s, or sum fewer terms in one expression",
         ));
     }
     Ok(model)
 }
 
-fn check_nesting(source: &str) -> Result<(), Diagnostic> {
-    let mut depth = 0usize;
-    for (i, b) in source.bytes().enumerate() {
-        match b {
-            b'(' | b'{' | b'[' => {
-                depth += 1;
-                if depth > MAX_NESTING {
-                    return Err(Diagnostic::error(
-                        "pm::syntax",
-                        format!("brackets nested more than {MAX_NESTING} deep"),
-                    )
-                    .at(Span::new(i, i + 1), "too deep")
-                    .help("split the expression with a `param` or simplify it"));
-                }
-            }
-            b')' | b'}' | b']' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
+/// pest's "call limit reached", said as what it is: the parser's bound on its work.
+fn out_of_work(e: &pest::error::Error<Rule>, source: &str, calls: usize) -> Option<Diagnostic> {
+    let pest::error::ErrorVariant::CustomError { message } = &e.variant else {
+        return None;
+    };
+    if !message.contains("call limit") {
+        return None;
     }
-    Ok(())
+    let at = match e.location {
+        pest::error::InputLocation::Pos(p) | pest::error::InputLocation::Span((p, _)) => p,
+    }
+    .min(source.len());
+    Some(
+        Diagnostic::error(
+            "pm::too-large",
+            format!(
+                "the parser stopped after {calls} steps, its bound for a text of {} bytes \
+                 ({CALLS_PER_BYTE} per byte, at least {MIN_CALLS})",
+                source.len()
+            ),
+        )
+        .at(Span::new(at, at), "it had read this far")
+        .help(
+            "the bound keeps a pathological text from running for long; a model that needs \
+             more is most likely generated with deeply ambiguous nesting: simplify it",
+        ),
+    )
 }

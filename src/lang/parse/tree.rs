@@ -1,23 +1,26 @@
 //! The pest parse tree to the syntax tree ([`crate::lang::ast`]), with spans that leave out
 //! trailing comments, and the depth of the deepest expression.
 
+use super::MAX_DEPTH;
 use super::grammar::Rule;
 use crate::lang::ast::*;
 use pest::iterators::Pair;
 
 thread_local! {
-    /// The depth and span of the deepest expression built so far by this parse.
-    static DEEPEST: std::cell::Cell<(usize, Span)> = std::cell::Cell::new((0, Span::new(0, 0)));
+    /// The expression of this parse nested deepest beyond [`MAX_DEPTH`]: its depth, and the
+    /// place where it first went past the limit.
+    static TOO_DEEP: std::cell::Cell<Option<(usize, Span)>> = const { std::cell::Cell::new(None) };
 }
 
-/// Forgets the deepest expression of an earlier parse.
-pub(super) fn reset_deepest() {
-    DEEPEST.with(|d| d.set((0, Span::new(0, 0))));
+/// Forgets the too-deep expression of an earlier parse.
+pub(super) fn reset_too_deep() {
+    TOO_DEEP.with(|d| d.set(None));
 }
 
-/// The depth and span of the deepest expression built since [`reset_deepest`].
-pub(super) fn deepest() -> (usize, Span) {
-    DEEPEST.with(|d| d.get())
+/// The depth of the deepest expression beyond [`MAX_DEPTH`] since [`reset_too_deep`], and the
+/// place where it first went past the limit.
+pub(super) fn too_deep() -> Option<(usize, Span)> {
+    TOO_DEEP.with(|d| d.get())
 }
 
 /// The span of a pair without the spaces and comments that pest takes in after a rule that
@@ -272,43 +275,99 @@ fn region_value(pair: Pair<Rule>) -> RegionValue {
 }
 
 fn call(pair: Pair<Rule>) -> Call {
+    call_at(pair).0
+}
+
+/// A call and the depth of its deepest argument.
+fn call_at(pair: Pair<Rule>) -> (Call, usize) {
     let span = span_of(&pair);
     let mut i = pair.into_inner();
     let name = ident(i.next().unwrap());
-    Call {
-        name,
-        args: i.next().map(args).unwrap_or_default(),
-        span,
-    }
+    let (args, depth) = i.next().map(args_at).unwrap_or_default();
+    (Call { name, args, span }, depth)
 }
 
 fn args(pair: Pair<Rule>) -> Vec<Arg> {
-    pair.into_inner()
+    args_at(pair).0
+}
+
+fn args_at(pair: Pair<Rule>) -> (Vec<Arg>, usize) {
+    let mut deepest = 0;
+    let args = pair
+        .into_inner()
         .map(|a| {
             let span = span_of(&a);
             let mut parts: Vec<Pair<Rule>> = a.into_inner().collect();
-            let value = expr(parts.pop().unwrap());
+            let (value, depth) = expr_at(parts.pop().unwrap());
+            deepest = deepest.max(depth);
             let name = parts.pop().map(ident);
             Arg { name, value, span }
         })
-        .collect()
+        .collect();
+    (args, deepest)
 }
 
 fn expr(pair: Pair<Rule>) -> Expr {
-    let (e, depth) = expr_at(pair);
-    DEEPEST.with(|d| {
-        if depth > d.get().0 {
-            d.set((depth, e.span));
-        }
+    expr_at(pair).0
+}
+
+/// A node of the given depth. Beyond [`MAX_DEPTH`] the node is noted (with `at`, the operator
+/// or word that added the level) and a number stands in for it, so that no tree deeper than
+/// the limit is ever built: every later pass, dropping the tree included, walks it
+/// recursively. The parse then fails with the note.
+fn node(kind: ExprKind, span: Span, depth: usize, at: Span) -> (Expr, usize) {
+    if depth <= MAX_DEPTH {
+        return (Expr { kind, span }, depth);
+    }
+    drop(kind);
+    TOO_DEEP.with(|d| {
+        let first = d.get().map_or(at, |(_, s)| s);
+        let deepest = d.get().map_or(depth, |(n, _)| n.max(depth));
+        d.set(Some((deepest, first)));
     });
-    e
+    (
+        Expr {
+            kind: ExprKind::Number(0.0),
+            span,
+        },
+        depth,
+    )
+}
+
+/// The offset in `text` of its first character that is not a space or part of a comment.
+fn skip_layout(text: &str) -> usize {
+    let mut rest = text;
+    loop {
+        let trimmed = rest.trim_start();
+        if let Some(r) = trimmed.strip_prefix("//") {
+            rest = r.find('\n').map_or("", |i| &r[i..]);
+        } else if let Some(r) = trimmed.strip_prefix("/*") {
+            rest = r.find("*/").map_or("", |i| &r[i + 2..]);
+        } else {
+            return text.len() - trimmed.len();
+        }
+    }
+}
+
+/// `-x`, `!x`: the operators in `ops` (outermost first) applied to `e`.
+fn unary_ops(ops: &[Pair<Rule>], (mut e, mut depth): (Expr, usize)) -> (Expr, usize) {
+    for op in ops.iter().rev() {
+        let op_span = span_of(op);
+        let op = if op.as_str() == "-" {
+            UnOp::Neg
+        } else {
+            UnOp::Not
+        };
+        let span = op_span.to(e.span);
+        (e, depth) = node(ExprKind::Unary(op, Box::new(e)), span, depth + 1, op_span);
+    }
+    (e, depth)
 }
 
 /// An expression and its depth (the longest chain of operators, calls and `if`s from its top
 /// to a leaf), which later stages walk recursively.
 fn expr_at(pair: Pair<Rule>) -> (Expr, usize) {
     let span = span_of(&pair);
-    let node = |kind, span| Expr { kind, span };
     match pair.as_rule() {
         Rule::expr | Rule::expr_no_block | Rule::primary | Rule::block => expr_at(first(pair)),
         Rule::paren => {
@@ -316,98 +375,132 @@ fn expr_at(pair: Pair<Rule>) -> (Expr, usize) {
             e.span = span;
             (e, d)
         }
-        Rule::if_expr => {
-            let mut i = pair.into_inner();
-            let (cond, a) = expr_at(i.next().unwrap());
-            let (then, b) = expr_at(i.next().unwrap());
-            let (other, c) = expr_at(i.next().unwrap());
-            (
-                node(
-                    ExprKind::If(Box::new(cond), Box::new(then), Box::new(other)),
-                    span,
-                ),
-                1 + a.max(b).max(c),
-            )
-        }
+        Rule::if_expr => if_chain(pair),
         Rule::or_expr | Rule::and_expr | Rule::cmp_expr | Rule::add_expr | Rule::mul_expr => {
             let mut i = pair.into_inner();
             let (mut lhs, mut depth) = expr_at(i.next().unwrap());
             while let Some(op) = i.next() {
                 let (rhs, d) = expr_at(i.next().unwrap());
+                let at = span_of(&op);
                 let op = binop(op.as_str());
                 let span = lhs.span.to(rhs.span);
-                lhs = node(ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span);
-                depth = 1 + depth.max(d);
+                let kind = ExprKind::Binary(op, Box::new(lhs), Box::new(rhs));
+                (lhs, depth) = node(kind, span, 1 + depth.max(d), at);
             }
             (lhs, depth)
         }
-        Rule::pow_expr => {
-            let mut i = pair.into_inner();
-            let (base, a) = expr_at(i.next().unwrap());
-            match (i.next(), i.next()) {
-                (Some(_), Some(rhs)) => {
-                    let (rhs, b) = expr_at(rhs);
-                    (
-                        node(
-                            ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(rhs)),
-                            span,
-                        ),
-                        1 + a.max(b),
-                    )
-                }
-                _ => (base, a),
-            }
-        }
+        Rule::pow_expr => pow_chain(pair),
         Rule::unary_expr => {
             let parts: Vec<Pair<Rule>> = pair.into_inner().collect();
             let (ops, operand) = parts.split_at(parts.len() - 1);
-            let (mut e, mut depth) = expr_at(operand[0].clone());
-            for op in ops.iter().rev() {
-                let op_span = span_of(op);
-                let op = if op.as_str() == "-" {
-                    UnOp::Neg
-                } else {
-                    UnOp::Not
-                };
-                e = Expr {
-                    span: op_span.to(e.span),
-                    kind: ExprKind::Unary(op, Box::new(e)),
-                };
-                depth += 1;
-            }
-            (e, depth)
+            unary_ops(ops, expr_at(operand[0].clone()))
         }
         Rule::postfix_expr => {
             let mut i = pair.into_inner();
             let (mut e, mut depth) = expr_at(i.next().unwrap());
             for m in i {
                 let field = ident(first(m));
-                let span = e.span.to(field.span);
-                e = node(ExprKind::Member(Box::new(e), field), span);
-                depth += 1;
+                let (span, at) = (e.span.to(field.span), field.span);
+                (e, depth) = node(ExprKind::Member(Box::new(e), field), span, depth + 1, at);
             }
             (e, depth)
         }
         Rule::call => {
-            // The arguments go through `expr`, which notes their depth in DEEPEST: collect
-            // theirs alone, then keep the larger of theirs and what was there before.
-            let before = DEEPEST.with(|d| d.replace((0, span)));
-            let c = call(pair);
-            let args = DEEPEST.with(|d| d.get());
-            DEEPEST.with(|d| d.set(if before.0 >= args.0 { before } else { args }));
-            (node(ExprKind::Call(c), span), 1 + args.0)
+            let (c, depth) = call_at(pair);
+            let at = c.name.span;
+            node(ExprKind::Call(c), span, 1 + depth, at)
         }
-        Rule::ident => (node(ExprKind::Name(ident(pair)), span), 1),
+        Rule::ident => (
+            Expr {
+                kind: ExprKind::Name(ident(pair)),
+                span,
+            },
+            1,
+        ),
         Rule::number => (
             // The grammar only admits decimal literals, which Rust parses (overflow gives inf,
             // which the checker reports).
-            node(
-                ExprKind::Number(pair.as_str().parse().unwrap_or(f64::INFINITY)),
+            Expr {
+                kind: ExprKind::Number(pair.as_str().parse().unwrap_or(f64::INFINITY)),
                 span,
-            ),
+            },
             1,
         ),
         r => unreachable!("unexpected expression rule {r:?}"),
+    }
+}
+
+/// `if c0 { a0 } else if c1 { a1 } ... else { b }`, a flat list in the grammar, as nested
+/// `if`s: each `else if` is an `if` (from its keyword to the end) in the `else` of the one
+/// before.
+fn if_chain(pair: Pair<Rule>) -> (Expr, usize) {
+    let span = span_of(&pair);
+    let text = pair.as_str();
+    let base = pair.as_span().start();
+    let parts: Vec<Pair<Rule>> = pair.into_inner().collect();
+    let last = parts.len() - 1;
+    let (mut acc, mut depth) = expr_at(parts[last].clone());
+    for k in (0..last / 2).rev() {
+        let start = if k == 0 {
+            span.start
+        } else {
+            // After the block before: `else`, then this `if`.
+            let gap = &text[parts[2 * k - 1].as_span().end() - base..];
+            let at_else = skip_layout(gap) + "else".len();
+            parts[2 * k - 1].as_span().end() + at_else + skip_layout(&gap[at_else..])
+        };
+        let (cond, a) = expr_at(parts[2 * k].clone());
+        let (then, b) = expr_at(parts[2 * k + 1].clone());
+        let kind = ExprKind::If(Box::new(cond), Box::new(then), Box::new(acc));
+        let keyword = Span::new(start, start + 2);
+        (acc, depth) = node(
+            kind,
+            Span::new(start, span.end),
+            1 + a.max(b).max(depth),
+            keyword,
+        );
+    }
+    (acc, depth)
+}
+
+/// `a ^ -b ^ c`, a flat list in the grammar, grouped to the right: a ^ (-(b ^ c)). Each `^`'s
+/// right side is its unary operators applied to the power of its operand and what follows.
+fn pow_chain(pair: Pair<Rule>) -> (Expr, usize) {
+    let span = span_of(&pair);
+    let parts: Vec<Pair<Rule>> = pair.into_inner().collect();
+    // Each `^` with the unary operators after it and its operand.
+    let mut segments: Vec<(Span, &[Pair<Rule>], &Pair<Rule>)> = Vec::new();
+    let mut i = 1;
+    while i < parts.len() {
+        let op = span_of(&parts[i]);
+        let j = (i + 1..parts.len())
+            .find(|&j| parts[j].as_rule() != Rule::unary_op)
+            .unwrap_or(parts.len() - 1);
+        segments.push((op, &parts[i + 1..j], &parts[j]));
+        i = j + 1;
+    }
+    let mut right: Option<(Expr, usize)> = None;
+    for k in (0..segments.len()).rev() {
+        let (_, ops, operand) = segments[k];
+        let (e, d) = expr_at(operand.clone());
+        let power = match right.take() {
+            None => (e, d),
+            Some((rhs, rd)) => {
+                let at = segments[k + 1].0;
+                let span = e.span.to(rhs.span);
+                let kind = ExprKind::Binary(BinOp::Pow, Box::new(e), Box::new(rhs));
+                node(kind, span, 1 + d.max(rd), at)
+            }
+        };
+        right = Some(unary_ops(ops, power));
+    }
+    let (base, a) = expr_at(parts[0].clone());
+    match right {
+        None => (base, a),
+        Some((rhs, b)) => {
+            let kind = ExprKind::Binary(BinOp::Pow, Box::new(base), Box::new(rhs));
+            node(kind, span, 1 + a.max(b), segments[0].0)
+        }
     }
 }
 
