@@ -47,6 +47,7 @@ fn each_command_is_one_library_call_with_the_binarys_exit_codes() {
         ir: false,
         no_jit: false,
         timings: false,
+        seed: 1,
     };
     assert_eq!(check(&bad), exit::INVALID);
 

@@ -1247,15 +1247,7 @@ fn the_known_gaps_in_the_language_docs_are_still_gaps() {
         .collect();
     // Each gap, by the start of its bullet: a model that shows it, and whether that model is
     // (wrongly) accepted.
-    let known: &[(&str, &str, bool)] = &[(
-        "A diffusivity given as an `inside` expression",
-        "time { dt = 1e-4; end = 1 }\n\
-         domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }\n\
-         tissue { circle(radius: 1, vertices: 40) }\n\
-         cells { d = -1 }\n\
-         species s { diffusivity { inside = cell.d; outside = 1 } }\n",
-        true,
-    )];
+    let known: &[(&str, &str, bool)] = &[];
     assert_eq!(
         gaps.len(),
         known.len(),
@@ -1273,6 +1265,31 @@ fn the_known_gaps_in_the_language_docs_are_still_gaps() {
             "the gap `{gap}` is closed: remove it from language.md §8"
         );
     }
+}
+
+/// The gap language.md §8 listed until issue 22: a diffusivity given by a cell expression
+/// that is negative in the starting cells passes the checker alone, but `check` and `run`
+/// evaluate it over those cells and refuse it, at its place.
+#[test]
+fn a_diffusivity_negative_in_a_starting_cell_is_refused() {
+    let model = "time { dt = 1e-4; end = 1 }\n\
+                 domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }\n\
+                 tissue { circle(radius: 1, vertices: 40) }\n\
+                 cells { d = -1 }\n\
+                 species s { diffusivity { inside = cell.d; outside = 1 } }\n";
+    let checked = check_source(model, Path::new("gap.pm"), &Options::default());
+    let ir = checked.ir.expect("the expression alone is valid");
+    let assessed = polymorph::sim::start::assess(&ir, model, "gap.pm", 1);
+    assert!(!assessed.ok());
+    let d = &assessed.errors[0];
+    assert_eq!(d.code, "pm::out-of-range");
+    assert!(
+        d.message.contains("is -1 in starting cell 0"),
+        "{}",
+        d.message
+    );
+    let at = d.primary.as_ref().expect("located").span;
+    assert!(model[at.start..at.end].contains("cell.d"), "{at:?}");
 }
 
 /// Each check above on a wrong input: none of them passes whatever it is given.

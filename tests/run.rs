@@ -425,10 +425,25 @@ fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
 }
 
 #[test]
-fn cells_the_mechanics_removes_are_reported() {
+fn a_bending_too_stiff_for_dt_is_refused_before_the_run() {
+    // It used to run, turn the cells inside out and remove them (issue 22 item 13).
     let d = scratch("stiff-bending");
     let o = run(&[
         model("stiff_bending.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("lower `bending_stiffness`"), "{e}");
+}
+
+#[test]
+fn cells_the_mechanics_removes_are_reported() {
+    let d = scratch("shrinking");
+    let o = run(&[
+        model("shrinking.pm").to_str().unwrap(),
         "-o",
         d.to_str().unwrap(),
         "--quiet",
@@ -439,6 +454,8 @@ fn cells_the_mechanics_removes_are_reported() {
         e.contains("cell(s) were removed for an area below min_area = 0"),
         "{e}"
     );
+    // The model's cells shrink: the note does not call it a blow-up outright.
+    assert!(e.contains("the model has cells that may shrink"), "{e}");
     let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
     let last: usize = summary
         .lines()

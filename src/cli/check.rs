@@ -27,6 +27,9 @@ pub struct CheckArgs {
     /// Print how long parsing, checking and compiling each kernel took.
     #[arg(long)]
     pub timings: bool,
+    /// Seed of the starting cells' draws, which the numbers are evaluated over (as `run`).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// Runs `polymorph check`; returns the exit code (invalid also for an unstable model).
@@ -67,16 +70,36 @@ pub fn check(args: &CheckArgs) -> i32 {
     } else {
         None
     };
-    let (text, stable) = crate::report::summary(ir, &source, &display);
+    let assessed = crate::sim::start::assess(ir, &source, &display, args.seed);
+    print_diagnostics(&assessed.errors, &display, &source);
+    for w in &assessed.warnings {
+        eprintln!("warning: {w}");
+    }
     if !args.ir {
-        emit(&text);
+        emit(&assessed.summary);
         emit(&crate::sim::plan::Plan::new(ir).text());
         print_kernels(ir, &specs, jit);
     }
     if args.timings {
         print_timings(&checked, compiled.as_ref());
     }
-    if stable { exit::OK } else { exit::INVALID }
+    if !assessed.errors.is_empty() {
+        let n = assessed.errors.len();
+        eprintln!(
+            "error: {display} has {n} error{} in its starting cells",
+            if n == 1 { "" } else { "s" }
+        );
+        return exit::INVALID;
+    }
+    if !assessed.stable {
+        eprintln!("error: {display}: this model is numerically unstable as set up");
+        for line in assessed.unstable_lines() {
+            eprintln!("  {line}");
+        }
+        eprintln!("  help: the stability lines above say what to change");
+        return exit::INVALID;
+    }
+    exit::OK
 }
 
 /// The `kernels` line: each kernel's role and size, or that it was folded away.

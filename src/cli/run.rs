@@ -304,10 +304,12 @@ fn finished(
             });
             if engine.counters.removals > 0 && !removing_events {
                 eprintln!(
-                    "note: {} cell(s) were removed for an area below min_area = {}; with no \
-                     shrinking cells in the model that means cells collapsed or turned inside \
-                     out (a mechanical blow-up: try a smaller dt)",
-                    engine.counters.removals, engine.mechanics.params.min_area
+                    "note: {}",
+                    crate::report::removal_note(
+                        &engine.ir,
+                        engine.counters.removals,
+                        engine.mechanics.params.min_area
+                    )
                 );
             }
             if how.timings {

@@ -53,17 +53,36 @@ pub fn prepare(request: &Request) -> Result<Engine, i32> {
     )?;
     if let Err(m) = crate::sim::run::apply_time(&mut ir.time, request.end, request.frames) {
         eprintln!("error: {m}");
+        use crate::lang::check::suggest;
+        use crate::sim::run::TimeError;
+        match m {
+            TimeError::NotWholeSteps { end, dt } => {
+                eprintln!("  help: {}", suggest::end_help(end, dt));
+            }
+            TimeError::FramesDoNotDivide { frames, steps } => {
+                eprintln!("  help: {}", suggest::frames_help(steps, frames));
+            }
+            _ => {}
+        }
         return Err(exit::USAGE);
     }
-    // An explicit scheme that would blow up is refused before anything runs.
+    // An explicit scheme that would blow up, or a coefficient negative in a starting cell,
+    // is refused before anything runs.
     let display = request.model_path.display().to_string();
-    let (summary, stable) = crate::report::summary(&ir, &source, &display);
-    if !stable {
+    let assessed = crate::sim::start::assess(&ir, &source, &display, request.seed);
+    if !assessed.errors.is_empty() {
+        print_diagnostics(&assessed.errors, &display, &source);
+        eprintln!(
+            "error: {display}: a coefficient is out of range in the starting cells; nothing was run"
+        );
+        return Err(exit::INVALID);
+    }
+    if !assessed.stable {
         eprintln!(
             "error: {display}: this model is numerically unstable as set up; nothing was run"
         );
-        for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
-            eprintln!("  {}", line.trim());
+        for line in assessed.unstable_lines() {
+            eprintln!("  {line}");
         }
         eprintln!("  help: `polymorph check {display}` shows every stability number");
         return Err(exit::INVALID);

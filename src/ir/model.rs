@@ -87,6 +87,34 @@ pub enum Tissue {
     },
 }
 
+impl Tissue {
+    /// The cells it starts with.
+    pub fn cells(&self) -> usize {
+        match *self {
+            Tissue::None => 0,
+            Tissue::Load { cells, .. } => cells,
+            Tissue::Circle { .. } => 1,
+            Tissue::Hexagonal { rows, cols, .. } => rows.saturating_mul(cols),
+        }
+    }
+
+    /// About how many vertices it has once remeshing has cut every edge to at most `lmax`
+    /// (before the first step): a generated outline has perimeter / lmax of them. A loaded
+    /// tissue keeps the count of its file (its edges are not known here).
+    pub fn remeshed_vertices(&self, lmax: f64) -> f64 {
+        match *self {
+            Tissue::None => 0.0,
+            Tissue::Load { vertices, .. } => vertices as f64,
+            Tissue::Circle {
+                radius, vertices, ..
+            } => (vertices as f64).max(2.0 * std::f64::consts::PI * radius / lmax),
+            Tissue::Hexagonal {
+                rows, cols, size, ..
+            } => rows as f64 * cols as f64 * (6.0f64).max(6.0 * size / lmax),
+        }
+    }
+}
+
 /// A random (or fixed) value drawn once per cell, at its birth.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Distribution {

@@ -8,6 +8,7 @@ pub mod forces;
 pub mod parallel;
 pub mod params;
 pub mod random;
+pub mod stability;
 pub mod step;
 pub mod tissue;
 pub mod topology;

@@ -92,7 +92,7 @@ fn param_values(ir: &ModelIr) -> Vec<f64> {
 }
 
 /// The tissue the model starts from.
-fn initial_tissue(ir: &ModelIr) -> Result<Tissue, SetupError> {
+pub(super) fn initial_tissue(ir: &ModelIr) -> Result<Tissue, SetupError> {
     let mp = MechParams::from_model(&ir.mechanics);
     Ok(match &ir.tissue {
         TissueDef::None => Tissue::new(),

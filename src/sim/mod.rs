@@ -11,3 +11,4 @@ pub mod output;
 pub mod plan;
 pub mod run;
 pub mod snapshot;
+pub mod start;

@@ -297,8 +297,11 @@ fn rules(ir: &ModelIr, kernels: &[Kernel], mechanics: bool, effects: &mut Effect
         pair_kernel,
         match pair {
             None if ir.pair_rules.is_empty() => "no contact rules".into(),
-            None => "adhesion and friction are constants (folded)".into(),
-            Some(_) if !pair_kernel => "by cell type: a table, no call per contact".into(),
+            // "off" is the kernel call per contact: say that the rules still apply.
+            None => "contact rules applied as constants (folded), no call per contact".into(),
+            Some(_) if !pair_kernel => {
+                "contact rules applied by cell type from a table, no call per contact".into()
+            }
             Some(_) => "called per contact (reads more than the cell types)".into(),
         },
     );

@@ -26,6 +26,7 @@ mod rules;
 mod settings;
 mod species;
 mod state;
+pub mod suggest;
 mod time_domain;
 mod tissue;
 
@@ -64,14 +65,10 @@ impl Checked {
     }
 }
 
-/// Reads and checks a model file.
+/// Reads and checks a model file. A file that is not UTF-8 is checked no further: its one
+/// error points at the first byte that is not, in the text read with that byte replaced.
 pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diagnostic> {
-    let source = crate::io::read_input_text(path).map_err(|e| {
-        let help = if e.kind() == std::io::ErrorKind::InvalidData {
-            "the file is not UTF-8 text: save it as UTF-8 (a byte index counts from 0)"
-        } else {
-            "check the path; model files usually end in `.pm`"
-        };
+    let bytes = crate::io::read_input(path).map_err(|e| {
         Diagnostic::error(
             "pm::io",
             format!(
@@ -80,10 +77,44 @@ pub fn check_file(path: &Path, opts: &Options) -> Result<(String, Checked), Diag
                 io_reason(&e)
             ),
         )
-        .help(help)
+        .help("check the path; model files usually end in `.pm`")
     })?;
-    let checked = check_source(&source, path, opts);
-    Ok((source, checked))
+    Ok(check_bytes(bytes, path, opts))
+}
+
+/// Checks the bytes of a model file. Text that is not UTF-8 is checked no further: its one
+/// error points at the first byte that is not, in the text read with that byte replaced
+/// (which is returned with it).
+pub fn check_bytes(bytes: Vec<u8>, path: &Path, opts: &Options) -> (String, Checked) {
+    match String::from_utf8(bytes) {
+        Ok(source) => {
+            let checked = check_source(&source, path, opts);
+            (source, checked)
+        }
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let bad = e.as_bytes()[at];
+            let source = String::from_utf8_lossy(e.as_bytes()).into_owned();
+            let d = Diagnostic::error(
+                "pm::io",
+                format!(
+                    "the model file `{}` is not UTF-8 text: the byte 0x{bad:02x} here is not UTF-8",
+                    path.display()
+                ),
+            )
+            .at(Span::new(at, at + '\u{fffd}'.len_utf8()), "not UTF-8")
+            .help(
+                "save the file as UTF-8 (most editors offer it under \"Save as\" or \"Encoding\")",
+            );
+            let checked = Checked {
+                ir: None,
+                diagnostics: vec![d],
+                parse_time: std::time::Duration::ZERO,
+                check_time: std::time::Duration::ZERO,
+            };
+            (source, checked)
+        }
+    }
 }
 
 pub fn io_reason(e: &std::io::Error) -> String {
@@ -126,6 +157,10 @@ pub fn check_source(source: &str, file: &Path, opts: &Options) -> Checked {
             });
         }
     }
+    // In the order of the text, as a reader fixes them (`--set` problems, which have no
+    // place, first); the checker's own order is that of its passes.
+    cx.diags
+        .sort_by_key(|d| d.primary.as_ref().map_or((0, 0), |l| (1, l.span.start)));
     let has_errors = cx.diags.iter().any(Diagnostic::is_error);
     Checked {
         ir: if has_errors { None } else { ir },

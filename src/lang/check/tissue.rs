@@ -212,15 +212,10 @@ impl Checker<'_> {
     /// every edge is cut to at most max_edge_length before the first step.
     pub(super) fn tissue_size(&mut self, t: &Tissue, m: &Mechanics, span: Span) {
         let lmax = m.get("max_edge_length");
-        let vertices = match *t {
-            Tissue::None | Tissue::Load { .. } => return,
-            Tissue::Circle {
-                radius, vertices, ..
-            } => (vertices as f64).max(2.0 * std::f64::consts::PI * radius / lmax),
-            Tissue::Hexagonal {
-                rows, cols, size, ..
-            } => rows as f64 * cols as f64 * (6.0f64).max(6.0 * size / lmax),
-        };
+        if matches!(t, Tissue::None | Tissue::Load { .. }) {
+            return;
+        }
+        let vertices = t.remeshed_vertices(lmax);
         if vertices > MAX_VERTICES {
             self.report(
                 err(
