@@ -190,7 +190,7 @@ fn long_operator_chains_are_refused_not_overflowed() {
         let checked = check_source(&src, Path::new("chain.pm"), &Options::default());
         assert!(checked.has_errors());
         let d = &checked.diagnostics[0];
-        assert_eq!(d.code, "pm::syntax");
+        assert_eq!(d.code, "pm::too-deep");
         assert!(
             d.message.contains("more than the 1000 allowed"),
             "{}",
@@ -221,5 +221,334 @@ fn deep_nesting_is_refused_not_overflowed() {
     let src = format!("param p = {}1{}", "(".repeat(100_000), ")".repeat(100_000));
     let checked = check_source(&src, Path::new("deep.pm"), &Options::default());
     assert!(checked.has_errors());
-    assert_eq!(checked.diagnostics[0].code, "pm::syntax");
+    assert_eq!(checked.diagnostics[0].code, "pm::too-deep");
+}
+
+/// A small deterministic generator (xorshift64*), so that a failure is reproducible from its
+/// case number.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+    fn pick<'a>(&mut self, xs: &[&'a str]) -> &'a str {
+        xs[self.below(xs.len())]
+    }
+}
+
+/// A number: ordinary, tiny, huge, past f64's range, or with many digits.
+fn number(r: &mut Rng) -> String {
+    match r.below(8) {
+        0 => "1e308".into(),
+        1 => "1e400".into(),
+        2 => "1e-400".into(),
+        3 => "9".repeat(1 + r.below(400)),
+        4 => format!("{}", r.below(1_000_000_000)),
+        5 => "0".into(),
+        _ => format!("{}.{}", r.below(100), r.below(1000)),
+    }
+}
+
+/// An expression from the grammar's operators, calls, `if`s and names, `depth` levels deep
+/// at most.
+fn expression(r: &mut Rng, depth: usize) -> String {
+    const NAMES: &[&str] = &[
+        "c",
+        "k",
+        "p",
+        "t",
+        "pi",
+        "cell.area",
+        "cell.type",
+        "cell.d",
+        "a.type",
+        "b.type",
+        "inside",
+        "founder",
+        "x",
+        "y",
+        "grad(c)",
+        "cell.perimeter",
+    ];
+    if depth == 0 || r.below(3) == 0 {
+        return if r.below(2) == 0 {
+            number(r)
+        } else {
+            r.pick(NAMES).into()
+        };
+    }
+    let sub = |r: &mut Rng| expression(r, depth - 1);
+    match r.below(7) {
+        0 => format!("-{}", sub(r)),
+        1 => format!("({})", sub(r)),
+        2 => format!("if {} {{ {} }} else {{ {} }}", sub(r), sub(r), sub(r)),
+        3 => format!(
+            "{}({}, {})",
+            r.pick(&["max", "min", "exp", "hill", "vec", "norm", "dot", "sqrt"]),
+            sub(r),
+            sub(r)
+        ),
+        _ => format!(
+            "{} {} {}",
+            sub(r),
+            r.pick(&["+", "-", "*", "/", "^", "<", ">=", "==", "&&", "||"]),
+            sub(r)
+        ),
+    }
+}
+
+/// A model put together from the language's blocks with random settings and expressions.
+fn generated_model(r: &mut Rng) -> String {
+    let mut m = String::new();
+    if r.below(3) > 0 {
+        m.push_str(&format!("param p = {}\n", expression(r, 3)));
+    }
+    m.push_str(&format!(
+        "time {{ dt = {}; end = {}; frames = {} }}\n",
+        r.pick(&["1e-4", "5e-3", "1e-300", "0", "-1", "1e9"]),
+        r.pick(&["1", "0.001", "1e15", "1e300", "p"]),
+        r.pick(&["1", "10", "7", "1e9", "0"])
+    ));
+    m.push_str(&format!(
+        "domain {{ x = -5 .. 5; y = -5 .. 5; dx = {} }}\n",
+        r.pick(&["0.5", "0.3", "1e-6", "0", "11"])
+    ));
+    m.push_str(&format!(
+        "tissue {{ {} }}\n",
+        r.pick(&[
+            "none",
+            "circle(radius: 1, vertices: 40)",
+            "circle(radius: 4, vertices: 1e7)",
+            "hexagonal(rows: 3, cols: 3, size: 0.5)",
+            "circle(radius: 1e9)",
+        ])
+    ));
+    if r.below(2) == 0 {
+        m.push_str("cell types { founder, growing }\n");
+    }
+    if r.below(2) == 0 {
+        m.push_str(&format!(
+            "cells {{ d ~ normal(mean: {}, sd: 0.1) }}\n",
+            number(r)
+        ));
+    }
+    if r.below(2) == 0 {
+        m.push_str(&format!("kinetic k = {}\n", expression(r, 2)));
+    }
+    if r.below(4) > 0 {
+        m.push_str(&format!(
+            "species c {{ diffusivity {{ inside = {}; outside = 1 }}; reaction = {}; \
+             boundary {} = dirichlet({}); advection = {} }}\n",
+            expression(r, 3),
+            expression(r, 4),
+            r.pick(&["all", "west", "north", "up"]),
+            number(r),
+            r.pick(&["on", "off"])
+        ));
+    }
+    if r.below(2) == 0 {
+        m.push_str(&format!(
+            "rules {{ {} = {} }}\n",
+            r.pick(&[
+                "growth_rate",
+                "acceleration",
+                "type",
+                "area_stiffness",
+                "max_area"
+            ]),
+            expression(r, 4)
+        ));
+    }
+    if r.below(3) == 0 {
+        m.push_str(&format!("contact {{ adhesion = {} }}\n", expression(r, 3)));
+    }
+    if r.below(3) == 0 {
+        m.push_str(&format!(
+            "mechanics {{ {} = {} }}\n",
+            r.pick(&[
+                "repulsion_stiffness",
+                "damping",
+                "max_edge_length",
+                "min_edge_length"
+            ]),
+            number(r)
+        ));
+    }
+    if r.below(3) == 0 {
+        m.push_str(&format!(
+            "numerics {{ advection = {}; diffusion_form = {} }}\n",
+            r.pick(&["central", "upwind", "van_leer"]),
+            r.pick(&["pointwise", "conservative"])
+        ));
+    }
+    m
+}
+
+/// One of the harsher edits: deep nesting, a long line, a huge number or name, bytes that
+/// are not UTF-8, a long chain.
+fn harsh_edit(r: &mut Rng, src: &[u8]) -> Vec<u8> {
+    let at = r.below(src.len() + 1);
+    let (head, tail) = src.split_at(at);
+    let n = [10, 70, 1100, 20_000][r.below(4)];
+    let insert: Vec<u8> = match r.below(8) {
+        0 => format!("{}1{}", "(".repeat(n), ")".repeat(n)).into_bytes(),
+        1 => format!("{}1", "1 + ".repeat(n)).into_bytes(),
+        2 => vec!["2"; n].join("^").into_bytes(),
+        3 => " ".repeat(70_000).into_bytes(),
+        4 => "a".repeat(n * 4).into_bytes(),
+        5 => vec![0xff, 0xc3, 0x28, 0xe9][r.below(4)..].to_vec(),
+        6 => format!(
+            "if true {{ 1 }}{} else {{ 2 }}",
+            " else if true { 1 }".repeat(n)
+        )
+        .into_bytes(),
+        _ => number(r).into_bytes(),
+    };
+    [head, &insert[..], tail].concat()
+}
+
+/// The model of case `i`: generated, a bundled model mutated, or either with a harsh edit.
+fn fuzz_case(i: u64, examples: &[String]) -> Vec<u8> {
+    let mut r = Rng(0x9e37_79b9_7f4a_7c15 ^ i.wrapping_mul(0x1000_0000_01b3));
+    let _ = r.next();
+    let base = if r.below(2) == 0 {
+        generated_model(&mut r)
+    } else {
+        let muts: Vec<Mutation> = (0..1 + r.below(4))
+            .map(|_| match r.below(5) {
+                0 => Mutation::Truncate(r.next() as usize),
+                1 => Mutation::Delete(r.next() as usize),
+                2 => Mutation::Duplicate(r.next() as usize),
+                3 => Mutation::SwapNames(r.next() as usize, r.next() as usize),
+                _ => Mutation::InsertByte(r.next() as usize, r.next() as u8),
+            })
+            .collect();
+        mutate(&examples[r.below(examples.len())], &muts)
+    };
+    let mut bytes = base.into_bytes();
+    if r.below(4) == 0 {
+        bytes = harsh_edit(&mut r, &bytes);
+    }
+    bytes
+}
+
+/// Everything `check` does with a model in-process: check it, and for a valid one, the
+/// summary over the starting cells; the rendered diagnostics. Whether the model is valid,
+/// or what went wrong.
+fn check_everything(bytes: Vec<u8>) -> Result<bool, String> {
+    let path = model_dir().join("fuzz.pm");
+    let (src, checked) = polymorph::lang::check::check_bytes(bytes, &path, &Options::default());
+    for d in checked.diagnostics.iter().filter(|d| d.is_error()) {
+        let Some(label) = d.primary.as_ref() else {
+            return Err(format!("error without a location: {d:?}"));
+        };
+        if label.span.start > label.span.end || label.span.end > src.len() {
+            return Err(format!("span out of the text: {d:?}"));
+        }
+    }
+    let _ = polymorph::lang::diagnostics::Renderer::plain().render_all(
+        &checked.diagnostics,
+        "fuzz.pm",
+        &src,
+    );
+    if let Some(ir) = &checked.ir {
+        let a = polymorph::sim::start::assess(ir, &src, "fuzz.pm", 1);
+        if !a.ok() && a.errors.is_empty() && a.unstable_lines().next().is_none() {
+            return Err("refused with no reason".into());
+        }
+    }
+    Ok(checked.ir.is_some())
+}
+
+/// The cases the in-process fuzz test checks; the wall-clock limit per case is generous
+/// (a hang is minutes), so a loaded machine does not make it flaky.
+const FUZZ_CASES: u64 = 10_000;
+const HANG: Duration = Duration::from_secs(60);
+
+#[test]
+fn ten_thousand_generated_and_mutated_models_never_panic_hang_or_refuse_silently() {
+    let ex = examples();
+    let (tx, rx) = std::sync::mpsc::channel::<(u64, Result<bool, String>)>();
+    let worker = std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(move || {
+            for i in 0..FUZZ_CASES {
+                let bytes = fuzz_case(i, &ex);
+                let result =
+                    std::panic::catch_unwind(|| check_everything(bytes)).unwrap_or_else(|p| {
+                        let why = p
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_default();
+                        Err(format!("panicked: {why}"))
+                    });
+                if tx.send((i, result)).is_err() {
+                    return;
+                }
+            }
+        })
+        .unwrap();
+    let started = Instant::now();
+    let mut failures = Vec::new();
+    let mut valid = 0;
+    for expected in 0..FUZZ_CASES {
+        match rx.recv_timeout(HANG) {
+            Ok((i, Err(why))) => failures.push(format!("case {i}: {why}")),
+            Ok((_, Ok(v))) => valid += usize::from(v),
+            Err(_) => panic!("case {expected} ran for more than {HANG:?}: a hang"),
+        }
+    }
+    worker.join().unwrap();
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    // Both sides are reached: the summary of valid models, and the errors of invalid ones.
+    assert!(
+        (FUZZ_CASES as usize / 50..FUZZ_CASES as usize * 9 / 10).contains(&valid),
+        "{valid} of {FUZZ_CASES} cases are valid"
+    );
+    eprintln!(
+        "{FUZZ_CASES} fuzz cases ({valid} valid) in {:?}",
+        started.elapsed()
+    );
+}
+
+/// A sample through the binary: exit 0 or 1 only, and an exit 1 says why on stderr.
+#[test]
+fn a_sample_through_the_binary_exits_0_or_1_with_a_reason() {
+    let ex = examples();
+    let dir = std::env::temp_dir().join(format!("pm_fuzz_bin_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for i in (0..FUZZ_CASES).step_by(FUZZ_CASES as usize / 120) {
+        let path = dir.join(format!("case{i}.pm"));
+        std::fs::write(&path, fuzz_case(i, &ex)).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_polymorph"))
+            .arg("check")
+            .arg(&path)
+            .env("NO_COLOR", "1")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        match out.status.code() {
+            Some(0) => {}
+            Some(1) => assert!(
+                err.contains("error")
+                    && (err.contains(&format!("case{i}.pm:")) || err.contains("error: ")),
+                "case {i}: exit 1 without a located reason on stderr:\n{err}"
+            ),
+            c => panic!("case {i}: exit {c:?}\n{err}"),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
