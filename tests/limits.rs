@@ -201,3 +201,35 @@ fn a_million_comment_lines_do_not_hit_the_parser_s_bound() {
     let (checked, _) = check_in_thread(src, 8 << 20);
     assert!(!checked.has_errors(), "{:?}", checked.diagnostics);
 }
+
+#[test]
+fn the_deepest_allowed_expression_compiles_and_dumps_on_a_small_stack() {
+    // A reaction 999 deep is not folded away: the IR dump, the code generator and the
+    // interpreter's setup walk it whole, on a 2 MiB thread.
+    let deep = [
+        vec!["c"; MAX_DEPTH - 1].join(" + "),
+        format!("{}c", "-".repeat(MAX_DEPTH - 1)),
+        vec!["c"; MAX_DEPTH - 1].join("^"),
+        format!(
+            "if c < 1 {{ c }}{} else {{ 2 * c }}",
+            " else if c < 2 { c }".repeat(MAX_DEPTH - 3)
+        ),
+    ];
+    for reaction in deep {
+        let src = format!("{BODY}species c {{ diffusivity = 1; reaction = {reaction} }}\n");
+        std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || {
+                let checked = check_source(&src, Path::new("deep.pm"), &Options::default());
+                let ir = checked
+                    .ir
+                    .unwrap_or_else(|| panic!("{:?}", checked.diagnostics));
+                assert!(!polymorph::ir::dump::dump(&ir).is_empty());
+                let specs = polymorph::jit::kernel::kernel_specs(&ir);
+                polymorph::jit::codegen::compile(&ir.arena, &specs).expect("compiles");
+            })
+            .unwrap()
+            .join()
+            .expect("no overflow");
+    }
+}

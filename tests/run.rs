@@ -281,8 +281,9 @@ fn bad_inputs_exit_with_their_codes() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
+    // Located by line and column (issue 22 item 17), not by a byte index.
     assert!(
-        e.contains("from index 14") && e.contains("not UTF-8 text"),
+        e.contains("latin1.pm:1:15]") && e.contains("not UTF-8 text"),
         "{e}"
     );
 
@@ -318,7 +319,8 @@ fn an_unstable_time_step_is_refused_before_running() {
         e.contains("numerically unstable") && e.contains("mechanics"),
         "{e}"
     );
-    assert!(e.contains("reduce dt to at most 0.000316"), "{e}");
+    // Every stiffness's bound, all of them together the smallest (issue 22 item 13).
+    assert!(e.contains("use dt <= 0.000298"), "{e}");
     assert!(!d.exists(), "nothing was run");
 }
 

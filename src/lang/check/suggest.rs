@@ -73,7 +73,7 @@ mod tests {
     #[test]
     fn frames_near_a_count_that_does_not_divide() {
         assert_eq!(frames_near(100_000, 7), (Some(5), Some(8)));
-        assert_eq!(frames_near(100_000, 100), (Some(100), Some(125)));
+        assert_eq!(frames_near(100_000, 99), (Some(80), Some(100)));
         assert_eq!(frames_near(13, 5), (Some(1), Some(13)));
         assert_eq!(frames_near(10, 50), (Some(10), None));
         assert!(

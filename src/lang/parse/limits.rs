@@ -2,9 +2,18 @@
 //! recurse past its stack or fill memory: how deep brackets and `if` conditions nest, and
 //! how many tokens the file has.
 
-use super::{MAX_NESTING, MAX_TOKENS};
 use crate::lang::ast::Span;
 use crate::lang::diagnostics::Diagnostic;
+
+/// Brackets and `if` conditions nested deeper than this are refused before parsing: the
+/// parser recurses once per level, and this bound keeps it within a small thread's stack.
+pub const MAX_NESTING: usize = 64;
+/// The deepest expression the later stages walk recursively (the checker's lowering, and the
+/// syntax tree's own drop, clone and comparison). The tree walk never builds a deeper one.
+pub const MAX_DEPTH: usize = 1000;
+/// The most tokens a model may have: the parser keeps some 20 entries per token, so this
+/// bounds its memory (about 1 GB) before it starts.
+pub const MAX_TOKENS: usize = 2_000_000;
 
 /// What a scan found first beyond a bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

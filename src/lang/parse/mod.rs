@@ -23,15 +23,7 @@ use misplaced::{keyword_in_expression, misplaced_if, misplaced_model, unclosed_b
 use pest::Parser;
 use tree::{first, ident, item};
 
-/// Brackets and `if` conditions nested deeper than this are refused before parsing: the
-/// parser recurses once per level, and this bound keeps it within a small thread's stack.
-pub const MAX_NESTING: usize = 64;
-/// The deepest expression the later stages walk recursively (the checker's lowering, and the
-/// syntax tree's own drop, clone and comparison). The tree walk never builds a deeper one.
-pub const MAX_DEPTH: usize = 1000;
-/// The most tokens a model may have: the parser keeps some 20 entries per token, so this
-/// bounds its memory (about 1 GB) before it starts.
-pub const MAX_TOKENS: usize = 2_000_000;
+pub use limits::{MAX_DEPTH, MAX_NESTING, MAX_TOKENS};
 /// Bound on the parser's work per byte of text, so that no input can make it run for long.
 const CALLS_PER_BYTE: usize = 50;
 /// The least bound on the parser's work, for short files.

@@ -1,8 +1,8 @@
 //! The pest parse tree to the syntax tree ([`crate::lang::ast`]), with spans that leave out
 //! trailing comments, and the depth of the deepest expression.
 
-use super::MAX_DEPTH;
 use super::grammar::Rule;
+use super::limits::MAX_DEPTH;
 use crate::lang::ast::*;
 use pest::iterators::Pair;
 
