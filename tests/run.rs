@@ -241,8 +241,9 @@ fn bad_inputs_exit_with_their_codes() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
+    // Located by line and column (issue 22 item 17), not by a byte index.
     assert!(
-        e.contains("from index 14") && e.contains("not UTF-8 text"),
+        e.contains("latin1.pm:1:15]") && e.contains("not UTF-8 text"),
         "{e}"
     );
 
@@ -278,7 +279,8 @@ fn an_unstable_time_step_is_refused_before_running() {
         e.contains("numerically unstable") && e.contains("mechanics"),
         "{e}"
     );
-    assert!(e.contains("reduce dt to at most 0.000316"), "{e}");
+    // Every stiffness's bound, all of them together the smallest (issue 22 item 13).
+    assert!(e.contains("use dt <= 0.000298"), "{e}");
     assert!(!d.exists(), "nothing was run");
 }
 
@@ -385,10 +387,25 @@ fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
 }
 
 #[test]
-fn cells_the_mechanics_removes_are_reported() {
+fn a_bending_too_stiff_for_dt_is_refused_before_the_run() {
+    // It used to run, turn the cells inside out and remove them (issue 22 item 13).
     let d = scratch("stiff-bending");
     let o = run(&[
         model("stiff_bending.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("lower `bending_stiffness`"), "{e}");
+}
+
+#[test]
+fn cells_the_mechanics_removes_are_reported() {
+    let d = scratch("shrinking");
+    let o = run(&[
+        model("shrinking.pm").to_str().unwrap(),
         "-o",
         d.to_str().unwrap(),
         "--quiet",
@@ -399,6 +416,8 @@ fn cells_the_mechanics_removes_are_reported() {
         e.contains("cell(s) were removed for an area below min_area = 0"),
         "{e}"
     );
+    // The model's cells shrink: the note does not call it a blow-up outright.
+    assert!(e.contains("the model has cells that may shrink"), "{e}");
     let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
     let last: usize = summary
         .lines()
