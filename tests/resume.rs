@@ -81,37 +81,54 @@ fn assert_refused(o: &Output, says: &str) {
     assert!(e.contains("help:"), "{e}");
 }
 
-/// Byte offsets in a checkpoint (format 2): fixed values, and the first item of the arrays.
+/// Byte offsets in a checkpoint (format 3): fixed values, and the first item of the arrays.
 struct Layout {
+    length: usize,
     step: usize,
     time: usize,
     frame: usize,
     x: usize,
+    y: usize,
+    vx: usize,
+    rest: usize,
     cell_type: usize,
+    next_birth_id: usize,
 }
 
 fn layout(b: &[u8]) -> Layout {
     let u = |at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap()) as usize;
-    let mut at = 8;
+    let length = 8;
+    let mut at = 16;
     at += 8 + u(at); // name
     at += 8 + u(at); // model hash
+    at += 8 + u(at); // request hash
     at += 8; // seed
     let (step, time, frame) = (at, at + 8, at + 16);
     at += 24;
     at += 8 + 8 * u(at); // params
     at += 8 + 8 * u(at); // fired
-    let x = at + 8;
+    let mut arrays = Vec::new();
     for _ in 0..7 {
+        arrays.push(at + 8);
         at += 8 + 8 * u(at); // x, y, vx, vy, rest, target_area, birth_time
     }
     at += 8 + 8 * u(at); // offsets
     at += 8 + 8 * u(at); // phase
+    let cell_type = at + 8;
+    at += 8 + 8 * u(at); // cell_type
+    at += 8 + 8 * u(at); // rigid
+    at += 8 + 8 * u(at); // birth_id
     Layout {
+        length,
         step,
         time,
         frame,
-        x,
-        cell_type: at + 8,
+        x: arrays[0],
+        y: arrays[1],
+        vx: arrays[2],
+        rest: arrays[4],
+        cell_type,
+        next_birth_id: at,
     }
 }
 
@@ -159,9 +176,9 @@ fn a_checkpoint_of_another_format_is_refused_with_its_version() {
     let d = finished("format", &[]);
     let path = d.join("checkpoint.bin");
     let mut b = std::fs::read(&path).unwrap();
-    b[..8].copy_from_slice(b"PMCKPT01");
+    b[..8].copy_from_slice(b"PMCKPT02");
     std::fs::write(&path, &b).unwrap();
-    assert_refused(&resume(&d), "format 01");
+    assert_refused(&resume(&d), "format 02, this PolyMorph reads format 03");
     std::fs::write(&path, b"not a checkpoint at all").unwrap();
     assert_refused(&resume(&d), "not a PolyMorph checkpoint");
 }
@@ -229,4 +246,170 @@ fn a_summary_with_fewer_rows_than_the_checkpoint_is_invalid_input() {
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, text.lines().next().unwrap()).unwrap();
     assert_refused(&resume(&d), "fewer rows");
+}
+
+/// Writes `values` at their offsets, then the checksum that matches again.
+fn edit_many(dir: &Path, f: impl Fn(&[u8], &Layout) -> Vec<(usize, u64)>) {
+    let path = dir.join("checkpoint.bin");
+    let mut b = std::fs::read(&path).unwrap();
+    let edits = f(&b, &layout(&b));
+    for (at, value) in edits {
+        b[at..at + 8].copy_from_slice(&value.to_le_bytes());
+    }
+    seal(&mut b);
+    std::fs::write(&path, b).unwrap();
+}
+
+/// The length in the header and the checksum for the bytes as they are now.
+fn seal(b: &mut [u8]) {
+    let len = b.len() as u64;
+    b[8..16].copy_from_slice(&len.to_le_bytes());
+    let n = b.len() - 8;
+    let sum = fnv1a64_bits(&b[..n]);
+    b[n..].copy_from_slice(&sum.to_le_bytes());
+}
+
+fn u64_at(b: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(b[at..at + 8].try_into().unwrap())
+}
+
+/// The checkpoint with its tissue replaced by one of no cells (every array empty).
+fn without_cells(b: &[u8]) -> Vec<u8> {
+    let l = layout(b);
+    let tissue = l.x - 8;
+    // After next_birth_id: the per-cell columns, then the fields.
+    let mut at = l.next_birth_id + 8;
+    let columns = u64_at(b, at) as usize;
+    at += 8;
+    for _ in 0..columns {
+        at += 8 + 8 * u64_at(b, at) as usize;
+    }
+    let mut out = b[..tissue].to_vec();
+    for _ in 0..7 {
+        out.extend(0u64.to_le_bytes()); // x, y, vx, vy, rest, target_area, birth_time
+    }
+    out.extend(1u64.to_le_bytes()); // offsets: [0]
+    out.extend(0u64.to_le_bytes());
+    for _ in 0..4 {
+        out.extend(0u64.to_le_bytes()); // phase, cell_type, rigid, birth_id
+    }
+    out.extend(&b[l.next_birth_id..l.next_birth_id + 8]);
+    out.extend((columns as u64).to_le_bytes());
+    for _ in 0..columns {
+        out.extend(0u64.to_le_bytes());
+    }
+    out.extend(&b[at..]);
+    seal(&mut out);
+    out
+}
+
+#[test]
+fn forged_checkpoints_with_a_valid_checksum_are_refused() {
+    let d = finished("forged", &[]);
+    let clean = std::fs::read(d.join("checkpoint.bin")).unwrap();
+    type Forge = fn(&[u8], &Layout) -> Vec<(usize, u64)>;
+    let cases: [(Forge, &str); 4] = [
+        (
+            |_, l| vec![(l.rest, (-1f64).to_bits())],
+            "the rest length of vertex 0 is -1, not a positive number",
+        ),
+        (
+            |_, l| vec![(l.vx, 1e300f64.to_bits())],
+            "more than a step may move a vertex",
+        ),
+        (
+            |_, l| vec![(l.next_birth_id, u64::MAX)],
+            "next birth id 18446744073709551615",
+        ),
+        // Vertices 0 and 1 of cell 0 swapped: its outline crosses itself.
+        (
+            |b, l| {
+                let (x, y) = (l.x, l.y);
+                vec![
+                    (x, u64_at(b, x + 8)),
+                    (x + 8, u64_at(b, x)),
+                    (y, u64_at(b, y + 8)),
+                    (y + 8, u64_at(b, y)),
+                ]
+            },
+            "cell 0 is not a simple counter-clockwise polygon (edges",
+        ),
+    ];
+    for (forge, says) in cases {
+        std::fs::write(d.join("checkpoint.bin"), &clean).unwrap();
+        edit_many(&d, forge);
+        assert_refused(&resume(&d), says);
+    }
+    std::fs::write(d.join("checkpoint.bin"), without_cells(&clean)).unwrap();
+    assert_refused(&resume(&d), "0 cells and next birth id");
+}
+
+#[test]
+fn a_checkpoint_at_frame_0_must_be_the_models_start() {
+    // nan.pm stops at step 26, before frame 1 of 2: its checkpoint is frame 0's.
+    let d = scratch("frame0");
+    let m = model("nan.pm");
+    let o = run(&[
+        m.to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+        "--frames",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    // As written: accepted, and the run stops where it stopped.
+    let o = resume(&d);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("step 26"), "{}", stderr(&o));
+    // A vertex moved a little: no longer the start.
+    edit_many(&d, |b, l| {
+        vec![(l.x, (f64::from_bits(u64_at(b, l.x)) + 1e-3).to_bits())]
+    });
+    assert_refused(&resume(&d), "frame 0 is not the model's starting state");
+}
+
+#[test]
+fn a_checkpoint_that_is_not_a_regular_file_is_refused_at_once() {
+    let d = finished("fifo", &[]);
+    let path = d.join("checkpoint.bin");
+    // A FIFO would block the read for ever.
+    std::fs::remove_file(&path).unwrap();
+    let made = Command::new("mkfifo").arg(&path).status().unwrap();
+    assert!(made.success());
+    assert_refused(&resume(&d), "is not a regular file");
+    // A link to a device that never ends.
+    std::fs::remove_file(&path).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &path).unwrap();
+    assert_refused(&resume(&d), "is not a regular file");
+}
+
+#[test]
+fn a_checkpoint_whose_header_promises_more_than_memory_is_refused() {
+    let d = finished("huge", &[]);
+    edit_many(&d, |_, l| vec![(l.length, 1 << 60)]);
+    // The edit's seal wrote the true length back: put the promise in after it.
+    let path = d.join("checkpoint.bin");
+    let mut b = std::fs::read(&path).unwrap();
+    b[8..16].copy_from_slice(&(1u64 << 60).to_le_bytes());
+    std::fs::write(&path, &b).unwrap();
+    assert_refused(&resume(&d), "says it holds 1048576.0 TiB, more than the");
+    // One that only disagrees with the file's size is damaged.
+    b[8..16].copy_from_slice(&((b.len() + 8) as u64).to_le_bytes());
+    std::fs::write(&path, &b).unwrap();
+    assert_refused(&resume(&d), "is damaged (its header gives its length as");
+}
+
+#[test]
+fn a_run_json_whose_model_path_was_edited_is_refused() {
+    let d = finished("path", &[]);
+    // The same text elsewhere: only the path differs.
+    let copy = scratch("path-copy.pm");
+    std::fs::copy(model("coupled.pm"), &copy).unwrap();
+    let path = d.join("run.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    json["request"]["model_path"] = copy.to_str().unwrap().into();
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    assert_refused(&resume(&d), "it was written for a request with hash");
 }

@@ -426,17 +426,18 @@ fn an_initial_value_that_is_not_a_number_stops_the_run_at_t_0() {
 
 #[test]
 fn cells_the_mechanics_removes_are_reported() {
-    let d = scratch("stiff-bending");
+    // Cells that shrink below min_area are removed, and the run says so.
+    let d = scratch("shrinking");
     let o = run(&[
-        model("stiff_bending.pm").to_str().unwrap(),
+        model("shrinking.pm").to_str().unwrap(),
         "-o",
         d.to_str().unwrap(),
         "--quiet",
     ]);
-    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
-        e.contains("cell(s) were removed for an area below min_area = 0"),
+        e.contains("cell(s) were removed for an area below min_area = 0.1"),
         "{e}"
     );
     let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
@@ -449,7 +450,27 @@ fn cells_the_mechanics_removes_are_reported() {
         .unwrap()
         .parse()
         .unwrap();
-    assert_eq!(last, 0, "the cells are gone: {summary}");
+    assert_eq!(last, 0, "the cell is gone: {summary}");
+}
+
+#[test]
+fn cells_that_turn_inside_out_stop_the_run_instead_of_being_removed() {
+    // Bending too stiff for dt: the cell turns inside out in one step. The mechanics used to
+    // remove it for its area below min_area and the run finished (exit 0); it is a blow-up.
+    let d = scratch("stiff-bending");
+    let o = run(&[
+        model("stiff_bending.pm").to_str().unwrap(),
+        "-o",
+        d.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    assert!(
+        e.contains("cell 0 (birth id 0) turned inside out in one step")
+            && e.contains("`bending_stiffness` = 1000"),
+        "{e}"
+    );
 }
 
 fn snapshot(args: &[&str]) -> Output {

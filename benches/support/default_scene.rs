@@ -10,7 +10,8 @@ use std::path::Path;
 
 /// The saved state: `polymorph run models/morphogen_growth.pm --end 10.6` wrote it as the run
 /// folder's checkpoint.bin (60 cells, 2,679 vertices); converted to checkpoint format 2 (the
-/// model's hash and a checksum added, the same state bit for bit). The model's header comment
+/// model's hash and a checksum added), then 3 (its length and a request hash of zeros, which
+/// `read_state` does not check), the same state bit for bit. The model's header comment
 /// has changed since: the file carries the hash of today's text (the state's bytes as saved),
 /// since a comment changes the hash but not the run.
 pub const STATE: &str = "models/morphogen_growth_60_cells.ckpt";
@@ -24,7 +25,7 @@ pub fn default_scene() -> Engine {
     // The run that wrote the state ended at 10.6: its step is within that run's plan.
     apply_time(&mut ir.time, Some(10.6), None).expect("10.6 is a whole number of steps");
     let mut e = Engine::new(ir, 1, true).expect("the default scene sets up");
-    checkpoint::read(&root.join(STATE), &mut e, &fnv1a64(text.as_bytes()))
+    checkpoint::read_state(&root.join(STATE), &mut e, &fnv1a64(text.as_bytes()))
         .expect("the saved 60-cell state restores");
     e
 }

@@ -1,5 +1,7 @@
 //! What the commands print: standard output that survives a closed pipe, and diagnostics and
-//! errors on standard error.
+//! errors on standard error, which never stop a command either: a run whose standard error
+//! is a pipe that was closed (`polymorph run m.pm 2>&1 | head -1`) goes on to its end, since
+//! what it makes is its folder, not its messages.
 
 use crate::lang::diagnostics::{Diagnostic, Renderer};
 use std::io::IsTerminal;
@@ -9,6 +11,19 @@ macro_rules! emitln {
     ($($arg:tt)*) => { $crate::cli::console::emit(&format!("{}\n", format!($($arg)*))) };
 }
 pub(crate) use emitln;
+
+/// Writes a line to standard error through [`say`].
+macro_rules! sayln {
+    ($($arg:tt)*) => { $crate::cli::console::say(&format!("{}\n", format!($($arg)*))) };
+}
+pub(crate) use sayln;
+
+/// Writes to standard error; a closed or full stream is ignored (`eprint!` would panic).
+pub fn say(text: &str) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes()).and_then(|_| err.flush());
+}
 
 /// Writes to standard output; a closed pipe (`polymorph check m.pm | head`) ends the program
 /// quietly instead of panicking.
@@ -36,13 +51,12 @@ pub fn renderer() -> Renderer {
 pub fn print_diagnostics(diags: &[Diagnostic], file: &str, source: &str) {
     let r = renderer();
     for d in diags {
-        eprint!("{}", r.render(d, file, source));
-        eprintln!();
+        say(&format!("{}\n", r.render(d, file, source)));
     }
 }
 
 /// Prints a sweep error the way every command prints one and returns its exit code.
 pub fn sweep_error(e: crate::sweep::Error) -> i32 {
-    eprintln!("error: {e}");
+    sayln!("error: {e}");
     e.code
 }

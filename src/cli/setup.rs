@@ -2,11 +2,12 @@
 //! stops it and giving the exit code: the part that `run`, `snapshot`, `sweep` and
 //! `sweep-task` share.
 
-use super::console::print_diagnostics;
+use super::console::{print_diagnostics, sayln};
 use crate::exit;
 use crate::ir::model::ModelIr;
 use crate::lang::check::{self, Options};
 use crate::sim::engine::{Engine, SetupError};
+use crate::sim::memory::{self, Need};
 use crate::sim::run::Request;
 use std::path::Path;
 
@@ -35,7 +36,7 @@ pub fn load_model(
         Some(ir) => Ok((source, ir)),
         None => {
             let n = checked.diagnostics.iter().filter(|d| d.is_error()).count();
-            eprintln!(
+            sayln!(
                 "error: {display} has {n} error{}",
                 if n == 1 { "" } else { "s" }
             );
@@ -44,36 +45,61 @@ pub fn load_model(
     }
 }
 
-/// The checked model, with the time overrides, the stability guard and the engine made.
-pub fn prepare(request: &Request) -> Result<Engine, i32> {
+/// The checked model, with the time overrides, the stability guard, the memory check (against
+/// the machine, the process's limits and `max_memory`) and the engine made.
+pub fn prepare(request: &Request, max_memory: Option<u64>) -> Result<Engine, i32> {
     let (source, mut ir) = load_model(
         &request.model_path,
         Some(&request.model_text),
         &request.overrides,
     )?;
     if let Err(m) = crate::sim::run::apply_time(&mut ir.time, request.end, request.frames) {
-        eprintln!("error: {m}");
+        sayln!("error: {m}");
         return Err(exit::USAGE);
     }
     // An explicit scheme that would blow up is refused before anything runs.
     let display = request.model_path.display().to_string();
     let (summary, stable) = crate::report::summary(&ir, &source, &display);
     if !stable {
-        eprintln!(
-            "error: {display}: this model is numerically unstable as set up; nothing was run"
-        );
+        sayln!("error: {display}: this model is numerically unstable as set up; nothing was run");
         for line in summary.lines().filter(|l| l.contains("UNSTABLE")) {
-            eprintln!("  {}", line.trim());
+            sayln!("  {}", line.trim());
         }
-        eprintln!("  help: `polymorph check {display}` shows every stability number");
+        sayln!("  help: `polymorph check {display}` shows every stability number");
         return Err(exit::INVALID);
     }
-    Engine::new(ir, request.seed, request.jit).map_err(|e| {
-        eprintln!("error: {e}");
+    let available = memory::available(max_memory);
+    let (grid, tissue, _) = crate::report::memory_estimate(&ir);
+    let need = Need {
+        grid: grid as u64,
+        tissue: tissue as u64,
+    };
+    refuse_memory(&display, memory::check(need, available))?;
+    let engine = Engine::new(ir, request.seed, request.jit).map_err(|e| {
+        sayln!("error: {e}");
         match e {
             SetupError::Numerical(_) => exit::NUMERICAL,
+            SetupError::Memory(_) => exit::IO,
             _ => exit::INVALID,
         }
+    })?;
+    // The first remeshing splits every edge longer than lmax: the tissue it makes must fit.
+    let need = Need {
+        grid: need.grid,
+        tissue: engine.remeshed_tissue_bytes(),
+    };
+    refuse_memory(&display, memory::check(need, available))?;
+    Ok(engine)
+}
+
+/// A run that does not fit: exit 1 with the estimate and the bound.
+fn refuse_memory(display: &str, r: Result<(), memory::MemoryError>) -> Result<(), i32> {
+    r.map_err(|e| {
+        sayln!("error: {display}: {e}; nothing was run");
+        sayln!(
+            "  help: a coarser grid (dx), a smaller domain or tissue, or a larger max_edge_length need less; --max-memory sets the bound yourself"
+        );
+        exit::INVALID
     })
 }
 
@@ -112,7 +138,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
         b = b.num_threads(n);
     }
     b.build().map_err(|e| {
-        eprintln!("error: cannot start the worker threads: {e}");
+        sayln!("error: cannot start the worker threads: {e}");
         exit::USAGE
     })
 }
@@ -122,7 +148,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
 pub fn check_threads(n: usize) -> Result<(), i32> {
     use crate::sweep::plan::MAX_THREADS_PER_RUN;
     if !(1..=MAX_THREADS_PER_RUN).contains(&n) {
-        eprintln!("error: --threads {n}: give 1 to {MAX_THREADS_PER_RUN} threads");
+        sayln!("error: --threads {n}: give 1 to {MAX_THREADS_PER_RUN} threads");
         return Err(exit::USAGE);
     }
     Ok(())

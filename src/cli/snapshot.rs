@@ -2,7 +2,7 @@
 //! (`--update FILE`) or compared with a stored one (`--check FILE`).
 
 use super::args::parse_set;
-use super::console::emit;
+use super::console::{emit, sayln};
 use super::setup::{pool, prepare, request_for};
 use crate::exit;
 use std::path::{Path, PathBuf};
@@ -57,23 +57,23 @@ fn snapshot_in_pool(args: &SnapshotArgs) -> i32 {
         Ok(r) => r,
         Err(c) => return c,
     };
-    let mut engine = match prepare(&request) {
+    let mut engine = match prepare(&request, None) {
         Ok(e) => e,
         Err(c) => return c,
     };
-    let text = match crate::sim::snapshot::snapshot(&mut engine) {
+    let text = match crate::sim::snapshot::snapshot_with(&mut engine, &args.set) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("error: the run stopped: {e}");
+            sayln!("error: the run stopped: {e}");
             return exit::NUMERICAL;
         }
     };
     if let Some(path) = &args.update {
         if let Err(e) = crate::sim::output::write_atomically(path, text.as_bytes()) {
-            eprintln!("error: cannot write the snapshot {}: {e}", path.display());
+            sayln!("error: cannot write the snapshot {}: {e}", path.display());
             return exit::IO;
         }
-        eprintln!("snapshot written to {}", path.display());
+        sayln!("snapshot written to {}", path.display());
         return exit::OK;
     }
     if let Some(path) = &args.check {
@@ -88,7 +88,7 @@ fn compare(path: &Path, text: &str) -> i32 {
     let stored = match std::fs::read_to_string(path) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!(
+            sayln!(
                 "error: cannot read the stored snapshot {}: {e}\n  help: create it with --update {}",
                 path.display(),
                 path.display()
@@ -99,7 +99,7 @@ fn compare(path: &Path, text: &str) -> i32 {
     // A checkout on Windows may have turned the stored file's line ends into CRLF.
     let stored = stored.replace("\r\n", "\n");
     if stored == text {
-        eprintln!("snapshot matches {}", path.display());
+        sayln!("snapshot matches {}", path.display());
         return exit::OK;
     }
     let diff = similar::TextDiff::from_lines(stored.as_str(), text);
@@ -109,7 +109,7 @@ fn compare(path: &Path, text: &str) -> i32 {
             .header(&path.display().to_string(), "this run")
             .to_string(),
     );
-    eprintln!(
+    sayln!(
         "error: the snapshot differs from {} (- stored, + this run)\n  help: if the change is intended, rewrite it with --update {}",
         path.display(),
         path.display()

@@ -34,6 +34,9 @@ pub fn sweep_task(args: &SweepTaskArgs) -> i32 {
             quiet: true,
             timings: false,
             render: false,
+            // run_task holds the run folder's lock while it runs the run.
+            held: true,
+            max_memory: None,
         };
         match pool(Some(job.threads)) {
             Ok(p) => p.install(|| execute(&job.request, &how)),

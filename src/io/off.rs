@@ -269,11 +269,25 @@ fn count(n: usize, singular: &str, plural: &str) -> String {
 }
 
 fn header_error(path: &str, line: usize, found: &str) -> OffError {
-    let err = OffError::new(
-        path,
-        line,
-        format!("expected `OFF` header, found `{found}`"),
-    );
+    // The file may be anything (a path in a model can name any file): its content is shown
+    // only when it is a short word, never a line of someone's secrets.
+    let word = found.len() <= 12
+        && found
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"_.+-".contains(&b));
+    let err = if word {
+        OffError::new(
+            path,
+            line,
+            format!("expected `OFF` header, found `{found}`"),
+        )
+    } else {
+        OffError::new(
+            path,
+            line,
+            "expected `OFF` header: this is not a tissue file (its first line is not shown)",
+        )
+    };
     if found.eq_ignore_ascii_case("off") {
         err.with_help("the header keyword is case-sensitive: write `OFF`")
     } else if found.ends_with("OFF") {

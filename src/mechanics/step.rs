@@ -29,7 +29,25 @@ pub struct StepEvents {
     pub divisions: Vec<(usize, usize)>,
     pub removed: usize,
     pub contacts: usize,
+    /// The first cell that turned inside out or lost more than [`MAX_AREA_LOSS`] of its area
+    /// in this step's integration: the step was too long for its forces.
+    pub collapse: Option<Collapse>,
 }
+
+/// A cell whose area fell from `before` to `after` in one step (`after <= 0`: inside out).
+/// `cell` is its index at the integration, before this step's divisions and removals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collapse {
+    pub cell: usize,
+    pub birth_id: u64,
+    pub before: f64,
+    pub after: f64,
+}
+
+/// The largest fraction of its area a cell may lose in one step: a cell that loses more
+/// collapses faster than the explicit step resolves (shrinking by growth rates takes many
+/// steps, and a division halves a cell after the integration, not in it).
+pub const MAX_AREA_LOSS: f64 = 0.5;
 
 /// The mechanics engine: constants, walls and the buffers reused between steps.
 #[derive(Debug, Clone)]
@@ -40,6 +58,8 @@ pub struct Mechanics {
     ax: Vec<f64>,
     ay: Vec<f64>,
     areas: Vec<f64>,
+    /// The areas before the integration (to find a cell that collapses in it).
+    before: Vec<f64>,
     /// Each cell's longest edge, from the forces stage.
     longest: Vec<f64>,
     list: CellList,
@@ -57,6 +77,7 @@ impl Mechanics {
             ax: Vec::new(),
             ay: Vec::new(),
             areas: Vec::new(),
+            before: Vec::new(),
             longest: Vec::new(),
             list: CellList::default(),
             topo: Topology::default(),
@@ -136,6 +157,8 @@ impl Mechanics {
 
         // Semi-implicit Euler for every non-rigid cell (then its new area), then growth.
         let clock = Instant::now();
+        self.before.clear();
+        self.before.extend_from_slice(&self.areas);
         {
             let xs = split_by(&mut t.x, &t.offsets);
             let ys = split_by(&mut t.y, &t.offsets);
@@ -165,6 +188,17 @@ impl Mechanics {
                     *area = polygon_area(x, y);
                 });
         }
+        events.collapse = (0..nc)
+            .find(|&p| {
+                let (a, b) = (self.areas[p], self.before[p]);
+                !t.rigid[p] && b > 0.0 && (a <= 0.0 || a < (1.0 - MAX_AREA_LOSS) * b)
+            })
+            .map(|p| Collapse {
+                cell: p,
+                birth_id: t.birth_id[p],
+                before: self.before[p],
+                after: self.areas[p],
+            });
         let beta = self.params.beta;
         for p in 0..nc {
             let alpha = inputs.growth_rate.get(p);

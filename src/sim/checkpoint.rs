@@ -1,18 +1,26 @@
 //! The complete state of a run in one binary file, so that `--resume` continues bit for bit:
 //! every number is stored as its exact bits (little-endian), never as text.
 //!
-//! Layout (format 2): the magic `PMCKPT02`, the model's name and FNV-1a 64 hash, the seed,
-//! step, time, frame, params, events, tissue, fields and counters, then the FNV-1a 64 of
-//! every byte before it. Nothing is restored until the checksum and every value pass.
+//! Layout (format 3): the magic `PMCKPT03`, the file's length in bytes, the model's name,
+//! the FNV-1a 64 hashes of its text and of the run's whole request, the seed, step, time,
+//! frame, params, events, tissue, fields and counters, then the FNV-1a 64 of every byte
+//! before it. The reader opens regular files only, reads no more than the length says (and
+//! no length beyond the memory the run may use), and restores nothing until the checksum
+//! passes and the state is one the run can reach: every value a tissue file would need
+//! (simple counter-clockwise cells), counts that agree with the counters, and at frame 0
+//! exactly the model's starting state.
 
 use super::engine::{Counters, Engine};
 use super::error::RestoreError;
+use super::run::Request;
 use crate::hash::fnv1a64_bits;
 use crate::mechanics::Tissue;
 use std::io::{self, Read, Write};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"PMCKPT02";
+const MAGIC: &[u8; 8] = b"PMCKPT03";
+/// The magic and the length.
+const HEAD: usize = 16;
 /// The magic without its two version digits.
 const MAGIC_STEM: &[u8; 6] = b"PMCKPT";
 
@@ -21,6 +29,16 @@ const MAGIC_STEM: &[u8; 6] = b"PMCKPT";
 pub enum ReadError {
     #[error("cannot be read: {0}")]
     Io(#[from] io::Error),
+    /// A device, a pipe or a socket (which may never end).
+    #[error("is not a regular file (a device, pipe or socket)")]
+    NotAFile,
+    /// A length beyond what this run may hold in memory.
+    #[error(
+        "says it holds {}, more than the {} this run may use",
+        super::memory::bytes(*length),
+        super::memory::bytes(*limit)
+    )]
+    TooLarge { length: u64, limit: u64 },
     /// Not a checkpoint, or one of another format version.
     #[error("is not a checkpoint this PolyMorph reads ({0})")]
     Format(FormatError),
@@ -52,6 +70,8 @@ pub enum FormatError {
 pub enum Damage {
     #[error("it ends early")]
     EndsEarly,
+    #[error("its header gives its length as {header} bytes, the file has {file}")]
+    Length { header: u64, file: u64 },
     #[error("checksum {stored:016x} stored, {computed:016x} computed from its content")]
     Checksum { stored: u64, computed: u64 },
 }
@@ -64,6 +84,12 @@ pub enum Foreign {
     Model { found: String, run: String },
     #[error("its model text has hash {found}, this run's has {run}")]
     Hash { found: String, run: String },
+    /// The request in run.json (model path, --set values, end, frames) is not the one the
+    /// checkpoint was written for.
+    #[error(
+        "it was written for a request with hash {found}, run.json's request has {run} (run.json was edited after the run started: its model path, --set values, --end or --frames)"
+    )]
+    Request { found: String, run: String },
     #[error("seed {found}, this run's is {run}")]
     Seed { found: u64, run: u64 },
 }
@@ -181,6 +207,45 @@ pub enum Invalid {
         from: f64,
         to: f64,
     },
+    #[error("{what} {index} is {value}, not a positive number")]
+    NotPositive {
+        what: Values,
+        index: usize,
+        value: f64,
+    },
+    /// A vertex that would move further in one step than a run allows.
+    #[error(
+        "the velocity of vertex {vertex} is {speed}, more than a step may move a vertex ({limit})"
+    )]
+    TooFast {
+        vertex: usize,
+        speed: f64,
+        limit: f64,
+    },
+    #[error("cell {cell} was born at t = {born}, outside 0 .. {time}")]
+    BirthTime { cell: usize, born: f64, time: f64 },
+    /// A cell that a tissue file could not hold.
+    #[error("cell {cell} is not a simple counter-clockwise polygon ({why})")]
+    Cell { cell: usize, why: String },
+    /// Cell count or next birth id that the division and removal counters do not give.
+    #[error(
+        "{cells} cells and next birth id {next}, where {expected_cells} cells and {expected_next} follow from the model's {start} cells, {divisions} divisions and {removals} removals"
+    )]
+    Counts {
+        cells: usize,
+        next: u64,
+        expected_cells: u64,
+        expected_next: u64,
+        start: u64,
+        divisions: u64,
+        removals: u64,
+    },
+    #[error("its counters count {counted} steps at step {step}")]
+    Steps { counted: u64, step: u64 },
+    /// Frame 0 is the model's starting state, which the run computes: a checkpoint there
+    /// must be exactly it.
+    #[error("frame 0 is not the model's starting state")]
+    NotTheStart,
     #[error("{0}")]
     Restore(#[from] RestoreError),
 }
@@ -397,13 +462,15 @@ fn check_values(engine: &Engine, t: &Tissue, params: &[f64], fields: &[Vec<f64>]
     Ok(())
 }
 
-/// Writes the engine's state and the frame counter to `path`, atomically; `model_hash` is the
-/// run's (run.json's) hash of the model text.
-pub fn write(path: &Path, engine: &Engine, frame: u64, model_hash: &str) -> io::Result<()> {
+/// The checkpoint's bytes for the engine's state at `frame` of a run of the model text with
+/// hash `model_hash`, asked for by the request with hash `request_hash`.
+fn encode(engine: &Engine, frame: u64, model_hash: &str, request_hash: &str) -> Vec<u8> {
     let mut e = Enc::default();
     e.0.extend_from_slice(MAGIC);
+    e.u64(0); // the length, once known
     e.str(&engine.ir.name);
     e.str(model_hash);
+    e.str(request_hash);
     e.u64(engine.streams.seed);
     e.u64(engine.step);
     e.f64(engine.time);
@@ -417,45 +484,100 @@ pub fn write(path: &Path, engine: &Engine, frame: u64, model_hash: &str) -> io::
         e.f64s(f);
     }
     e.str(&serde_json::to_string(&engine.counters).expect("counters serialise"));
+    let length = e.0.len() as u64 + 8;
+    e.0[8..HEAD].copy_from_slice(&length.to_le_bytes());
     let sum = fnv1a64_bits(&e.0);
     e.u64(sum);
+    e.0
+}
+
+/// Writes the engine's state and the frame counter to `path`, atomically, for the run asked
+/// for by `request` (run.json's).
+pub fn write(path: &Path, engine: &Engine, frame: u64, request: &Request) -> io::Result<()> {
+    let bytes = encode(engine, frame, &request.model_hash, &request.hash());
     let tmp = path.with_extension("tmp");
     {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(&e.0)?;
+        f.write_all(&bytes)?;
         f.sync_all()?;
     }
     std::fs::rename(&tmp, path)
 }
 
-/// Restores a state written by [`write`] into `engine`, which must be made from the same
-/// model (text hash `model_hash`), seed and time settings as the run that wrote it.
-pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resumed> {
-    let mut b = Vec::new();
-    std::fs::File::open(path)?.read_to_end(&mut b)?;
-    if b.len() < 8 || &b[..6] != MAGIC_STEM {
+/// The bytes of a checkpoint file: a regular file, of the length its header gives, within
+/// what this run may hold.
+fn load(path: &Path) -> Result<Vec<u8>> {
+    // Following a link: a link to a checkpoint is one; a link to /dev/zero is a device.
+    if !std::fs::metadata(path)?.is_file() {
+        return Err(ReadError::NotAFile);
+    }
+    let mut f = std::fs::File::open(path)?;
+    let size = f.metadata()?.len();
+    let mut head = Vec::with_capacity(HEAD);
+    Read::by_ref(&mut f)
+        .take(HEAD as u64)
+        .read_to_end(&mut head)?;
+    if head.len() < 8 || &head[..6] != MAGIC_STEM {
         return Err(ReadError::Format(FormatError::NotACheckpoint));
     }
-    if &b[..8] != MAGIC {
+    if &head[..8] != MAGIC {
         return Err(ReadError::Format(FormatError::Version {
-            found: [b[6], b[7]],
+            found: [head[6], head[7]],
         }));
     }
+    if head.len() < HEAD {
+        return Err(ReadError::Damaged(Damage::EndsEarly));
+    }
+    let length = u64::from_le_bytes(head[8..HEAD].try_into().expect("8 bytes"));
+    let limit = super::memory::available(None).map_or(u64::MAX, |a| a.bytes);
+    if length > limit {
+        return Err(ReadError::TooLarge { length, limit });
+    }
+    if length != size || length < (HEAD + 8) as u64 {
+        return Err(ReadError::Damaged(Damage::Length {
+            header: length,
+            file: size,
+        }));
+    }
+    let mut b = head;
+    b.try_reserve_exact(length as usize - HEAD)
+        .map_err(|_| ReadError::TooLarge { length, limit })?;
+    f.take(length - HEAD as u64).read_to_end(&mut b)?;
+    if b.len() as u64 != length {
+        return Err(ReadError::Damaged(Damage::EndsEarly));
+    }
+    Ok(b)
+}
+
+/// Restores a state written by [`write`] into `engine`, which must be made (and not yet
+/// stepped) from the request `request` that the run that wrote it was asked for.
+pub fn read(path: &Path, engine: &mut Engine, request: &Request) -> Result<Resumed> {
+    decode(path, engine, &request.model_hash, Some(request))
+}
+
+/// [`read`] for a library caller with no run folder (a bench's saved state): the model text
+/// must have hash `model_hash`; the request the checkpoint names is not checked.
+pub fn read_state(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resumed> {
+    decode(path, engine, model_hash, None)
+}
+
+fn decode(
+    path: &Path,
+    engine: &mut Engine,
+    model_hash: &str,
+    request: Option<&Request>,
+) -> Result<Resumed> {
+    let b = load(path)?;
     // The checksum first: nothing from a damaged file is decoded.
     let body = b.len() - 8;
-    let (stored, computed) = match b.get(body..) {
-        Some(s) if body >= 8 => (
-            u64::from_le_bytes(s.try_into().expect("8 bytes")),
-            fnv1a64_bits(&b[..body]),
-        ),
-        _ => return Err(ReadError::Damaged(Damage::EndsEarly)),
-    };
+    let stored = u64::from_le_bytes(b[body..].try_into().expect("8 bytes"));
+    let computed = fnv1a64_bits(&b[..body]);
     if stored != computed {
         return Err(ReadError::Damaged(Damage::Checksum { stored, computed }));
     }
     let mut d = Dec {
         b: &b[..body],
-        at: 8,
+        at: HEAD,
     };
     let name = d.str()?;
     if name != engine.ir.name {
@@ -471,11 +593,21 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
             run: model_hash.to_string(),
         }));
     }
+    let asked = d.str()?;
     let seed = d.u64()?;
     if seed != engine.streams.seed {
         return Err(ReadError::Foreign(Foreign::Seed {
             found: seed,
             run: engine.streams.seed,
+        }));
+    }
+    // The seed is in the request too; a request that differs otherwise was edited.
+    if let Some(r) = request
+        && asked != r.hash()
+    {
+        return Err(ReadError::Foreign(Foreign::Request {
+            found: asked,
+            run: r.hash(),
         }));
     }
     let step = d.u64()?;
@@ -531,8 +663,95 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
         return Err(Invalid::TrailingBytes.into());
     }
     check_values(engine, &tissue, &params, &fields)?;
+    check_state(engine, &tissue, &counters, step, time)?;
+    // The engine is still at the model's start: frame 0 must be it, byte for byte.
+    if frame == 0 && encode(engine, 0, model_hash, &asked) != b {
+        return Err(Invalid::NotTheStart.into());
+    }
     engine
         .restore(step, time, params, fired, tissue, fields, counters)
         .map_err(Invalid::from)?;
     Ok(Resumed { frame })
+}
+
+/// What a run can reach and a tissue file would need: positive rest lengths, vertices that
+/// move at most what a step allows, birth times within the run, simple counter-clockwise
+/// cells, and cell counts, birth ids and step counts that the counters give. `engine` is at
+/// the model's start.
+fn check_state(
+    engine: &Engine,
+    t: &Tissue,
+    counters: &Counters,
+    step: u64,
+    time: f64,
+) -> Result<()> {
+    if let Some(index) = t.rest.iter().position(|&r| r <= 0.0) {
+        return Err(Invalid::NotPositive {
+            what: Values::RestLength,
+            index,
+            value: t.rest[index],
+        }
+        .into());
+    }
+    let dt = engine.ir.time.dt;
+    let limit = super::checks::MAX_STEP * engine.mechanics.params.lmax / dt;
+    if let Some(vertex) = (0..t.vertex_count()).find(|&v| t.vx[v].hypot(t.vy[v]) > limit) {
+        return Err(Invalid::TooFast {
+            vertex,
+            speed: t.vx[vertex].hypot(t.vy[vertex]),
+            limit,
+        }
+        .into());
+    }
+    if let Some(cell) = t
+        .birth_time
+        .iter()
+        .position(|&b| !(0.0..=time).contains(&b))
+    {
+        return Err(Invalid::BirthTime {
+            cell,
+            born: t.birth_time[cell],
+            time,
+        }
+        .into());
+    }
+    for cell in 0..t.cell_count() {
+        let r = t.range(cell);
+        let why = match crate::io::off::check_polygon(&t.x[r.clone()], &t.y[r]) {
+            Err(defect) => defect.to_string(),
+            Ok(area) if area < 0.0 => "it is clockwise".to_string(),
+            Ok(_) => continue,
+        };
+        return Err(Invalid::Cell { cell, why }.into());
+    }
+    // The model's cells, less the removed ones, plus one per division, each of which takes
+    // two birth ids.
+    let start = engine.tissue.next_birth_id;
+    let expected_next = counters
+        .divisions
+        .checked_mul(2)
+        .and_then(|d| d.checked_add(start));
+    let expected_cells = start
+        .checked_add(counters.divisions)
+        .and_then(|n| n.checked_sub(counters.removals));
+    if expected_next != Some(t.next_birth_id) || expected_cells != Some(t.cell_count() as u64) {
+        return Err(Invalid::Counts {
+            cells: t.cell_count(),
+            next: t.next_birth_id,
+            expected_cells: expected_cells.unwrap_or(0),
+            expected_next: expected_next.unwrap_or(u64::MAX),
+            start,
+            divisions: counters.divisions,
+            removals: counters.removals,
+        }
+        .into());
+    }
+    if counters.steps != step {
+        return Err(Invalid::Steps {
+            counted: counters.steps,
+            step,
+        }
+        .into());
+    }
+    Ok(())
 }

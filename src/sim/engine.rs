@@ -2,7 +2,8 @@
 //! that order, each only if the plan enables it.
 
 use super::cells::Layout;
-use super::error::{Failure, GridNode, RestoreError, Stage, StageError, VertexQuantity};
+use super::checks::CellStiffness;
+use super::error::{Failure, GridNode, RestoreError, Stage, StageError};
 use super::exec::{KernelRef, Kernels};
 use super::grid::GridState;
 use super::plan::Plan;
@@ -63,9 +64,6 @@ impl StageTimers {
         ]
     }
 }
-
-/// An edge this many times lmax after a step is a blow-up (see `check_tissue`).
-const BLOWN_UP_EDGE: f64 = 100.0;
 
 /// Everything a run is, at one instant.
 pub struct Engine {
@@ -163,6 +161,10 @@ impl Engine {
             e.cell_rules(true);
         }
         if e.plan.grid {
+            // The grid's arrays are the run's biggest allocation: an error if they cannot be had.
+            let (grid_bytes, _, _) = crate::report::memory_estimate(&e.ir);
+            let xy = 16 * e.ir.domain.nodes() as u64;
+            super::memory::reserve(grid_bytes as u64 + xy, "the grid's arrays")?;
             let mut g = GridState::new(&e.ir, &e.plan, &e.kernels)?;
             e.scatter_into(&mut g).map_err(SetupError::Numerical)?;
             g.initial(&e.kernels, &e.params);
@@ -226,7 +228,6 @@ impl Engine {
         self.params = params;
         self.fired = fired;
         self.tissue = tissue;
-        self.counters = counters;
         if let Some(g) = &mut self.grid {
             for (s, f) in fields.into_iter().enumerate() {
                 let c = g.chem.concentration_mut(s);
@@ -247,7 +248,38 @@ impl Engine {
             self.grid = Some(g);
             r.map_err(RestoreError::Scatter)?;
         }
+        // After the scatter, which counts itself: the counters are the stored run's, as if
+        // it had never stopped.
+        self.counters = counters;
         Ok(())
+    }
+
+    /// The tissue's bytes once the first remeshing has split every edge longer than lmax
+    /// (each in halves until short enough): a coarse outline of a large tissue grows there.
+    pub fn remeshed_tissue_bytes(&self) -> u64 {
+        let (_, tissue, per_vertex) = crate::report::memory_estimate(&self.ir);
+        let t = &self.tissue;
+        let lmax = self.mechanics.params.lmax;
+        let vertices: f64 = (0..t.cell_count())
+            .map(|p| {
+                let r = t.range(p);
+                let (x, y) = (&t.x[r.clone()], &t.y[r]);
+                let n = x.len();
+                (0..n)
+                    .map(|i| {
+                        let j = (i + 1) % n;
+                        let pieces = (x[j] - x[i]).hypot(y[j] - y[i]) / lmax;
+                        if pieces > 1.0 {
+                            pieces.log2().ceil().exp2()
+                        } else {
+                            1.0
+                        }
+                    })
+                    .sum::<f64>()
+            })
+            .sum();
+        let extra = (vertices - t.vertex_count() as f64).max(0.0) * per_vertex as f64;
+        (tissue as f64 + extra).min(u64::MAX as f64) as u64
     }
 
     pub fn uses_jit(&self) -> bool {
@@ -332,10 +364,29 @@ impl Engine {
                     birth_id: t.birth_id[p],
                     centroid: (cx, cy),
                     value: t.columns[*col][p],
+                    cause: self.rule_cause(name, p),
                 }));
             }
         }
         Ok(())
+    }
+
+    /// The operation of rule `name` that first gives a value that is not a number in cell
+    /// `p` (the interpreter, at the cell's present inputs).
+    fn rule_cause(&self, name: &str, p: usize) -> Option<super::error::Cause> {
+        let k = self.kernels.get(Role::Cell)?;
+        let root = match k.kernel.output(name)? {
+            Output::Slot(j) => k.kernel.computed[j],
+            Output::Const(_) => return None,
+        };
+        let span = self
+            .ir
+            .cell_rules
+            .iter()
+            .find(|(kind, _)| name.split('.').next() == Some(kind.name()))
+            .map(|(_, r)| r.span);
+        let env = |i: Input| self.cell_input(i)[p];
+        super::diagnose::cause(&self.ir, root, &env, span)
     }
 
     /// One whole step.
@@ -365,6 +416,22 @@ impl Engine {
                 self.time,
                 &self.streams,
             );
+            if let Some(c) = &events.collapse {
+                let k = |i: usize| match &inputs.stiffness[i] {
+                    (Some(v), _) => v[c.cell],
+                    (None, v) => *v,
+                };
+                let stiffness = CellStiffness {
+                    area_stiffness: k(0),
+                    contractility: k(1),
+                    line_tension: k(2),
+                    bending_stiffness: k(3),
+                };
+                let failure = super::checks::collapse(c, &stiffness, &self.mechanics.params, dt);
+                self.step += 1;
+                self.time = self.step as f64 * dt;
+                return Err(self.failed(failure));
+            }
             // Daughter 1 keeps the mother's draws; daughter 2 draws its own (physics.md s. 4).
             // A division gives daughter 1 the next birth id and daughter 2 the one after, so
             // daughters 2 are the odd offsets from the ids before the step (indices from the
@@ -399,11 +466,13 @@ impl Engine {
                             species,
                             node,
                             value,
+                            culprit,
                         } => self.failed(Failure::Species {
                             species,
                             name: self.ir.species[species].name.clone(),
                             node,
                             value,
+                            culprit,
                         }),
                         e => self.stage_failed(Stage::Chemistry, e),
                     })?;
@@ -476,49 +545,18 @@ impl Engine {
     }
 
     fn check_tissue(&self) -> Result<(), NumericalFailure> {
-        let t = &self.tissue;
-        let bad = |a: &[f64]| a.iter().position(|v| !v.is_finite());
-        for (quantity, a) in [
-            (VertexQuantity::X, &t.x),
-            (VertexQuantity::Y, &t.y),
-            (VertexQuantity::VelocityX, &t.vx),
-            (VertexQuantity::VelocityY, &t.vy),
-        ] {
-            if let Some(v) = bad(a) {
-                let p = t.offsets.partition_point(|&o| o <= v) - 1;
-                return Err(self.failed(Failure::Vertex {
-                    quantity,
-                    cell: p,
-                    vertex: v - t.offsets[p],
-                    birth_id: t.birth_id[p],
-                    value: a[v],
-                }));
-            }
+        let dt = self.ir.time.dt;
+        super::checks::tissue(&self.tissue, &self.mechanics.params, &self.ir.domain, dt)
+            .map_err(|f| self.failed(f))
+    }
+
+    /// Every cell's outline a simple polygon: checked as a frame is written (a cell that
+    /// crosses itself is no cell, and no checkpoint may hold one).
+    pub fn check_shapes(&self) -> Result<(), NumericalFailure> {
+        if !self.plan.mechanics {
+            return Ok(());
         }
-        // Remeshing keeps every edge below lmax, so after one step an edge far longer means a
-        // vertex jumped: the mechanics blew up, and remeshing it would insert vertices
-        // without end.
-        let limit = BLOWN_UP_EDGE * self.mechanics.params.lmax;
-        if let Some((_, p, i)) = t.longest_edge().filter(|&(l2, _, _)| l2 > limit * limit) {
-            let r = t.range(p);
-            let (a, b) = (
-                r.start + i,
-                if i + 1 == r.len() {
-                    r.start
-                } else {
-                    r.start + i + 1
-                },
-            );
-            return Err(self.failed(Failure::Edge {
-                cell: p,
-                vertex: i,
-                birth_id: t.birth_id[p],
-                // Not the squared length, which may overflow.
-                length: (t.x[b] - t.x[a]).hypot(t.y[b] - t.y[a]),
-                limit: BLOWN_UP_EDGE,
-            }));
-        }
-        Ok(())
+        super::checks::shapes(&self.tissue).map_err(|f| self.failed(f))
     }
 
     /// One per-cell value of a kernel input (cell scope).

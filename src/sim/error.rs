@@ -3,6 +3,7 @@
 //! here, once, so that a library caller matches on the data and the command line prints the
 //! text.
 
+pub use super::diagnose::Cause;
 use super::numbers::{readable, tidy};
 use crate::chemistry::{ChemistryError, StabilityError};
 use crate::coupling::CouplingError;
@@ -66,12 +67,15 @@ impl Stage {
 /// Why a grid stage stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StageError {
-    /// A species value that is not a finite number after a chemistry step.
+    /// A species value that is not a finite number after a chemistry step; `cause` is the
+    /// reaction's first operation that gave such a value from finite ones, if one did (else
+    /// the step itself made it).
     #[error("species {species} is {} at {node}", readable(*value))]
     NonFinite {
         species: usize,
         node: GridNode,
         value: f64,
+        culprit: Option<Box<Culprit>>,
     },
     #[error(transparent)]
     Coupling(#[from] CouplingError),
@@ -82,16 +86,28 @@ pub enum StageError {
     Chemistry(#[from] ChemistryError),
 }
 
+/// A reaction that gave a value that is not a number from finite concentrations: the
+/// species whose reaction it is, where and when, and the operation that did it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Culprit {
+    pub species: usize,
+    pub name: String,
+    pub node: GridNode,
+    pub time: f64,
+    pub cause: Cause,
+}
+
 /// What stopped a run: the value that is not a finite number and where it is, or the stage
 /// that could not run.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Failure {
-    /// A species on the grid after a chemistry step.
+    /// A species on the grid after a chemistry step; `culprit`: the reaction that made it.
     Species {
         species: usize,
         name: String,
         node: GridNode,
         value: f64,
+        culprit: Option<Box<Culprit>>,
     },
     /// A species' initial value.
     Initial {
@@ -108,13 +124,14 @@ pub enum Failure {
         node: GridNode,
         value: f64,
     },
-    /// A cell rule's value in one cell.
+    /// A cell rule's value in one cell; `cause`: the rule's operation that made it.
     Rule {
         rule: String,
         cell: usize,
         birth_id: u64,
         centroid: (f64, f64),
         value: f64,
+        cause: Option<Cause>,
     },
     /// A vertex's position or velocity; `vertex` counts within the cell.
     Vertex {
@@ -133,8 +150,69 @@ pub enum Failure {
         length: f64,
         limit: f64,
     },
+    /// A vertex beyond the domain by more than the domain's own width or height: flung away
+    /// (`from .. to` is the domain along `axis`).
+    Outside {
+        cell: usize,
+        vertex: usize,
+        birth_id: u64,
+        axis: char,
+        value: f64,
+        from: f64,
+        to: f64,
+    },
+    /// A vertex that moved further in one step than `limit` (lmax): faster than contacts and
+    /// remeshing can follow.
+    Jump {
+        cell: usize,
+        vertex: usize,
+        birth_id: u64,
+        distance: f64,
+        limit: f64,
+    },
+    /// A cell that turned inside out or lost more than half its area in one step.
+    Collapse {
+        cell: usize,
+        birth_id: u64,
+        before: f64,
+        after: f64,
+        advice: StepAdvice,
+    },
+    /// A cell whose outline is no longer a simple polygon (found as a frame is written).
+    Shape {
+        cell: usize,
+        birth_id: u64,
+        defect: crate::io::off::PolygonDefect,
+    },
     /// A grid stage that failed.
     Stage { stage: Stage, error: StageError },
+}
+
+/// The force that limits the step most in a cell that collapsed, by a rough estimate of the
+/// explicit step each force allows there (semi-implicit Euler on its stiffness, at the
+/// cell's shortest edge): the term to lower, or the step to use instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepAdvice {
+    /// The setting's name in the model (`bending_stiffness`, `repulsion_stiffness`, ...).
+    pub term: &'static str,
+    pub value: f64,
+    /// The largest step it allows, about.
+    pub dt_limit: f64,
+    pub dt: f64,
+}
+
+impl fmt::Display for StepAdvice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "the stiffest force there is `{}` = {}, which allows a step of about {} (dt = {}): lower it, or use dt = {} or less",
+            self.term,
+            readable(self.value),
+            crate::text::sig3(self.dt_limit),
+            readable(self.dt),
+            crate::text::sig3(self.dt_limit / 2.0)
+        )
+    }
 }
 
 impl Failure {
@@ -147,7 +225,10 @@ impl Failure {
             | Failure::Rule { value, .. }
             | Failure::Vertex { value, .. } => Some(value),
             Failure::Edge { length, .. } => Some(length),
-            Failure::Stage { .. } => None,
+            Failure::Outside { value, .. } => Some(value),
+            Failure::Jump { distance, .. } => Some(distance),
+            Failure::Collapse { after, .. } => Some(after),
+            Failure::Shape { .. } | Failure::Stage { .. } => None,
         }
     }
 
@@ -164,6 +245,11 @@ impl Failure {
             Failure::Rule { rule, .. } => write!(f, "the rule value `{rule}`"),
             Failure::Vertex { quantity, .. } => write!(f, "{}", quantity.name()),
             Failure::Edge { limit, .. } => write!(f, "an edge's length (more than {limit} x lmax)"),
+            // Written whole by `NumericalFailure::fmt`.
+            Failure::Outside { .. }
+            | Failure::Jump { .. }
+            | Failure::Collapse { .. }
+            | Failure::Shape { .. } => Ok(()),
             Failure::Stage { stage, error } => write!(f, "{} failed: {error};", stage.name()),
         }
     }
@@ -194,6 +280,10 @@ impl Failure {
                 birth_id,
                 ..
             } => write!(f, "at vertex {vertex} of cell {cell} (birth id {birth_id})"),
+            Failure::Outside { .. }
+            | Failure::Jump { .. }
+            | Failure::Collapse { .. }
+            | Failure::Shape { .. } => Ok(()),
             Failure::Stage { .. } => Ok(()),
         }
     }
@@ -212,16 +302,110 @@ impl NumericalFailure {
     pub fn value(&self) -> Option<f64> {
         self.failure.value()
     }
+
+    /// The model's operation that first gave a value that is not a number, if one did: a
+    /// failure with a cause is the model's, not the step size's.
+    pub fn cause(&self) -> Option<&Cause> {
+        match &self.failure {
+            Failure::Species {
+                culprit: Some(c), ..
+            } => Some(&c.cause),
+            Failure::Rule { cause, .. } => cause.as_ref(),
+            _ => None,
+        }
+    }
+
+    fn cause_words(&self, cause: &Cause) -> String {
+        match &self.failure {
+            Failure::Species {
+                culprit: Some(c), ..
+            } => format!(
+                "it came from the reaction of `{}`, which gave a value that is not a number at t = {} at {}: {cause}",
+                c.name,
+                tidy(c.time),
+                c.node
+            ),
+            _ => format!("it came from the rule's expression: {cause}"),
+        }
+    }
 }
 
 impl fmt::Display for NumericalFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let at = format!("at step {} (t = {})", self.step, tidy(self.time));
+        match &self.failure {
+            Failure::Outside {
+                cell,
+                vertex,
+                birth_id,
+                axis,
+                value,
+                from,
+                to,
+            } => {
+                return write!(
+                    f,
+                    "vertex {vertex} of cell {cell} (birth id {birth_id}) left the domain {at}: its {axis} is {}, the domain is {} .. {} (a cell flung away by a force or an acceleration far too large for the step)",
+                    readable(*value),
+                    readable(*from),
+                    readable(*to)
+                );
+            }
+            Failure::Jump {
+                cell,
+                vertex,
+                birth_id,
+                distance,
+                limit,
+            } => {
+                return write!(
+                    f,
+                    "vertex {vertex} of cell {cell} (birth id {birth_id}) moved {} in one step {at}, more than lmax = {}: faster than contacts and remeshing can follow",
+                    readable(*distance),
+                    readable(*limit)
+                );
+            }
+            Failure::Collapse {
+                cell,
+                birth_id,
+                before,
+                after,
+                advice,
+            } => {
+                let what = if *after <= 0.0 {
+                    "turned inside out"
+                } else {
+                    "lost more than half its area"
+                };
+                return write!(
+                    f,
+                    "cell {cell} (birth id {birth_id}) {what} in one step {at}: its area went from {} to {}; {advice}",
+                    readable(*before),
+                    readable(*after)
+                );
+            }
+            Failure::Shape {
+                cell,
+                birth_id,
+                defect,
+            } => {
+                return write!(
+                    f,
+                    "the outline of cell {cell} (birth id {birth_id}) is no longer a simple polygon {at}: {defect}"
+                );
+            }
+            _ => {}
+        }
         self.failure.quantity(f)?;
         if let Some(v) = self.value() {
             write!(f, " is {}", readable(v))?;
         }
         write!(f, " at step {} (t = {}) ", self.step, tidy(self.time))?;
-        self.failure.place(f)
+        self.failure.place(f)?;
+        if let Some(cause) = self.cause() {
+            write!(f, "; {}", self.cause_words(cause))?;
+        }
+        Ok(())
     }
 }
 
@@ -242,6 +426,9 @@ pub enum SetupError {
     Coupling(#[from] CouplingError),
     #[error("numerical failure at the start: {0}")]
     Numerical(NumericalFailure),
+    /// A big allocation that cannot be had.
+    #[error(transparent)]
+    Memory(#[from] super::memory::MemoryError),
 }
 
 /// Why a saved state does not fit the engine it is restored into.

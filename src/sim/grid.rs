@@ -3,7 +3,7 @@
 //! them. Only what the plan enables is allocated or computed.
 
 use super::cells::Layout;
-use super::error::{GridNode, StageError};
+use super::error::{Culprit, GridNode, StageError};
 use super::exec::{KernelRef, Kernels};
 use super::plan::Plan;
 use crate::chemistry::{
@@ -17,6 +17,7 @@ use crate::jit::call::Arg;
 use crate::jit::kernel::{Output, Role};
 use crate::mechanics::Tissue;
 use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// Per-node arrays a kernel may read, filled by the scatter (or constant without a tissue).
 #[derive(Debug, Clone, Default)]
@@ -417,6 +418,45 @@ struct NodeReactions<'a> {
     k: KernelRef<'a>,
     nodes: &'a NodeArrays,
     params: &'a [f64],
+    /// The earliest (time, node) where a reaction gave a value that is not a number from
+    /// finite concentrations: the species and the concentrations there.
+    first_bad: Mutex<Option<BadRate>>,
+}
+
+/// See [`NodeReactions::first_bad`].
+#[derive(Debug, Clone)]
+struct BadRate {
+    t: f64,
+    node: usize,
+    species: usize,
+    concentrations: Vec<f64>,
+}
+
+impl NodeReactions<'_> {
+    /// Records the first node of `out` (rates from `c`, the block from node `first`) whose
+    /// rate is not finite where every concentration is.
+    fn watch(&self, t: f64, first: usize, c: &[&[f64]], out: &[&mut [f64]]) {
+        if out.iter().all(|o| o.iter().all(|v| v.is_finite())) {
+            return;
+        }
+        let n = c.first().map_or(0, |c| c.len());
+        let bad = (0..n).find_map(|i| {
+            let finite = c.iter().all(|s| s[i].is_finite());
+            let species = out.iter().position(|o| !o[i].is_finite())?;
+            finite.then(|| BadRate {
+                t,
+                node: first + i,
+                species,
+                concentrations: c.iter().map(|s| s[i]).collect(),
+            })
+        });
+        if let Some(b) = bad {
+            let mut slot = self.first_bad.lock().expect("no thread panics holding it");
+            if slot.as_ref().is_none_or(|o| (b.t, b.node) < (o.t, o.node)) {
+                *slot = Some(b);
+            }
+        }
+    }
 }
 
 impl Reactions for NodeReactions<'_> {
@@ -437,6 +477,7 @@ impl Reactions for NodeReactions<'_> {
             .map(|a| a.expect("a species per computed output"))
             .collect();
         self.k.run(&args, &mut arrays, n);
+        self.watch(t, first, c, out);
     }
 }
 
@@ -548,10 +589,13 @@ impl GridState {
             &bounds,
         )
         .map_err(StageError::Unstable)?;
-        let reactions = kernels
-            .get(Role::Node)
-            .map(|k| NodeReactions { k, nodes, params });
-        let reactions = reactions.as_ref().map(|r| r as &dyn Reactions);
+        let node_reactions = kernels.get(Role::Node).map(|k| NodeReactions {
+            k,
+            nodes,
+            params,
+            first_bad: Mutex::new(None),
+        });
+        let reactions = node_reactions.as_ref().map(|r| r as &dyn Reactions);
         let n = *substeps * sub;
         if !*sides_vary {
             // The solver imposes the (constant) Dirichlet values at each step's start and end.
@@ -584,10 +628,17 @@ impl GridState {
             ..
         }) = chem.check_finite()
         {
+            let bad = node_reactions
+                .as_ref()
+                .and_then(|r| r.first_bad.lock().ok().and_then(|b| b.clone()));
+            let culprit = bad
+                .and_then(|b| culprit(ir, nodes, chem, params, &b))
+                .map(Box::new);
             return Err(StageError::NonFinite {
                 species,
                 node: GridNode { i, j, x, y },
                 value,
+                culprit,
             });
         }
         Ok(true)
@@ -688,6 +739,36 @@ fn step_inputs<'a>(ir: &ModelIr, nodes: &'a NodeArrays, sides: &'a SideValues) -
             vy: &nodes.vy,
         }),
     }
+}
+
+/// The reaction that gave `bad`'s rate, re-evaluated there by the interpreter.
+fn culprit(
+    ir: &ModelIr,
+    nodes: &NodeArrays,
+    chem: &Chemistry,
+    params: &[f64],
+    bad: &BadRate,
+) -> Option<Culprit> {
+    let env = |i: Input| match i {
+        Input::Species(s) => bad.concentrations[s as usize],
+        other => node_input(nodes, chem, params, bad.t, bad.node, other),
+    };
+    let sp = &ir.species[bad.species];
+    let cause = super::diagnose::cause(ir, sp.reaction, &env, sp.reaction_span.or(Some(sp.span)))?;
+    let g = chem.grid();
+    let (i, j) = (bad.node % g.nx, bad.node / g.nx);
+    Some(Culprit {
+        species: bad.species,
+        name: sp.name.clone(),
+        node: GridNode {
+            i,
+            j,
+            x: g.x(i),
+            y: g.y(j),
+        },
+        time: bad.t,
+        cause,
+    })
 }
 
 /// One node's value of a node-scope input.

@@ -2,12 +2,17 @@
 
 pub mod cells;
 pub mod checkpoint;
+pub mod checks;
+pub mod diagnose;
 pub mod engine;
 pub mod error;
 pub mod exec;
 pub mod grid;
+pub mod lock;
+pub mod memory;
 pub mod numbers;
 pub mod output;
 pub mod plan;
+pub mod record;
 pub mod run;
 pub mod snapshot;

@@ -4,19 +4,23 @@
 //! whole files; `summary.csv` is rewritten whole each frame for the same reason.
 
 use super::engine::Engine;
+use super::lock::{FolderLock, LOCK, LockError};
+use super::record::{RecordError, RunRecord};
 use crate::io::vtk::{CellField, FieldData, GridField, GridMesh, write_pvd, write_vts};
 use std::io;
 use std::path::{Path, PathBuf};
 
-/// The files of one run's folder.
+/// The files of one run's folder, and the folder's lock, held as long as this lives.
 pub struct RunFolder {
     pub dir: PathBuf,
     cells: Vec<(f64, String)>,
     grid: Vec<(f64, String)>,
     summary: Vec<String>,
+    _lock: Option<FolderLock>,
 }
 
-/// Names a run writes (and `--force` may delete).
+/// Names a run may write (what `sweep --force` clears in a run folder); a run's own
+/// `--force` deletes only what its `run.json` proves (see [`RunRecord::wrote`]).
 pub fn is_ours(name: &str) -> bool {
     let frame = |prefix: &str, ext: &str| {
         name.strip_prefix(prefix)
@@ -33,6 +37,18 @@ pub fn is_ours(name: &str) -> bool {
         || name.ends_with(".tmp")
 }
 
+/// What a fresh run may replace in a folder that already holds files.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Replace {
+    /// Nothing: a folder that holds anything is refused.
+    Nothing,
+    /// `--force`: the files that the folder's `run.json` proves an earlier run wrote.
+    EarlierRun,
+    /// The default folder: the files of an earlier run of this model file, as its
+    /// `run.json` proves.
+    EarlierRunOf(PathBuf),
+}
+
 /// Why a folder cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
@@ -42,11 +58,26 @@ pub enum FolderError {
         .0.display()
     )]
     NotEmpty(PathBuf),
+    /// `--force` in a folder whose files no run's `run.json` accounts for.
+    #[error(
+        "the output folder {} holds files, but {why}: --force deletes only the files a run's run.json proves it wrote, so nothing was deleted\n  help: move the files away, or choose another folder with -o",
+        dir.display()
+    )]
+    NotARun { dir: PathBuf, why: RecordError },
+    /// The default folder holds another model file's run.
+    #[error(
+        "the output folder {} holds a run of {}, not of this model file\n  help: choose another folder with -o, or add --force to replace that run",
+        dir.display(),
+        model.display()
+    )]
+    OtherModel { dir: PathBuf, model: PathBuf },
     #[error(
         "the output folder {} is a file\n  help: choose a folder with -o (a new one is created)",
         .0.display()
     )]
     IsAFile(PathBuf),
+    #[error(transparent)]
+    Locked(#[from] LockError),
     #[error("cannot use the output folder {}: {source}", path.display())]
     Io { path: PathBuf, source: io::Error },
     /// The summary being resumed has fewer rows than the checkpoint's frames.
@@ -68,49 +99,95 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> FolderError + '_ {
     }
 }
 
+/// A fresh run's folder, and the earlier run it replaced (if any).
+pub struct Created {
+    pub folder: RunFolder,
+    pub replaced: Option<RunRecord>,
+}
+
 impl RunFolder {
-    /// A fresh run in `dir`: refused if it holds anything unless `force`, which deletes the
-    /// files an earlier run wrote (and nothing else).
-    pub fn create(dir: &Path, force: bool) -> Result<RunFolder, FolderError> {
+    /// A fresh run in `dir`, locked for this run's life unless `held` (the caller, a sweep
+    /// task, holds the lock and keeps its `task.json` there). A folder that holds files is
+    /// refused unless `replace` allows deleting them, and then only the files that its
+    /// `run.json` proves an earlier run wrote are deleted (a user's own files stay).
+    pub fn create(dir: &Path, replace: &Replace, held: bool) -> Result<Created, FolderError> {
         if dir.is_file() {
             return Err(FolderError::IsAFile(dir.to_path_buf()));
         }
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let lock = if held {
+            None
+        } else {
+            Some(FolderLock::acquire(dir)?)
+        };
+        let others = |n: &str| n == LOCK || held && n == "task.json";
         let entries: Vec<_> = std::fs::read_dir(dir)
             .map_err(io_err(dir))?
-            .collect::<Result<_, _>>()
-            .map_err(io_err(dir))?;
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(io_err(dir))?
+            .into_iter()
+            .filter(|e| !others(&e.file_name().to_string_lossy()))
+            .collect();
+        let mut replaced = None;
         if !entries.is_empty() {
-            if !force {
-                return Err(FolderError::NotEmpty(dir.to_path_buf()));
-            }
+            let not_a_run = |why| FolderError::NotARun {
+                dir: dir.to_path_buf(),
+                why,
+            };
+            let record = match replace {
+                Replace::Nothing => return Err(FolderError::NotEmpty(dir.to_path_buf())),
+                Replace::EarlierRun => RunRecord::read(dir).map_err(not_a_run)?,
+                Replace::EarlierRunOf(model) => match RunRecord::read(dir) {
+                    Ok(r) if r.ran(model) => r,
+                    Ok(r) => {
+                        return Err(FolderError::OtherModel {
+                            dir: dir.to_path_buf(),
+                            model: r.request.model_path,
+                        });
+                    }
+                    Err(_) => return Err(FolderError::NotEmpty(dir.to_path_buf())),
+                },
+            };
             for e in entries {
                 let name = e.file_name().to_string_lossy().into_owned();
-                if is_ours(&name) {
+                let is_file = e.file_type().is_ok_and(|t| t.is_file());
+                if is_file && record.wrote(&name) {
                     std::fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
                 }
             }
+            replaced = Some(record);
         }
         // Probe now: an unwritable folder is an error before any step runs.
         let probe = dir.join(".polymorph-write-test.tmp");
         std::fs::write(&probe, b"").map_err(io_err(dir))?;
         std::fs::remove_file(&probe).map_err(io_err(dir))?;
-        Ok(RunFolder {
-            dir: dir.to_path_buf(),
-            cells: Vec::new(),
-            grid: Vec::new(),
-            summary: Vec::new(),
+        Ok(Created {
+            folder: RunFolder {
+                dir: dir.to_path_buf(),
+                cells: Vec::new(),
+                grid: Vec::new(),
+                summary: Vec::new(),
+                _lock: lock,
+            },
+            replaced,
         })
     }
 
-    /// The folder of a run to resume at `frame`: the time series and summary keep the frames
-    /// up to and including it.
-    pub fn reopen(dir: &Path, engine: &Engine, frame: u64) -> Result<RunFolder, FolderError> {
+    /// The folder of a run to resume at `frame` (its `lock` already taken, unless a sweep
+    /// task holds it): the time series and summary keep the frames up to and including it,
+    /// and the temporary files a kill left behind are deleted.
+    pub fn reopen(
+        dir: &Path,
+        engine: &Engine,
+        frame: u64,
+        lock: Option<FolderLock>,
+    ) -> Result<RunFolder, FolderError> {
         let mut f = RunFolder {
             dir: dir.to_path_buf(),
             cells: Vec::new(),
             grid: Vec::new(),
             summary: Vec::new(),
+            _lock: lock,
         };
         let text = std::fs::read_to_string(dir.join("summary.csv"))
             .map_err(io_err(&dir.join("summary.csv")))?;
@@ -136,7 +213,54 @@ impl RunFolder {
                 f.grid.push((t, format!("grid_{k:06}.vts")));
             }
         }
+        if let Ok(record) = RunRecord::read(dir) {
+            for e in std::fs::read_dir(dir).map_err(io_err(dir))?.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.ends_with(".tmp") && record.wrote(&name) {
+                    std::fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
+                }
+            }
+        }
         Ok(f)
+    }
+
+    /// The advected species whose minimum over the frames written fell below frame 0's, or
+    /// whose maximum rose above it (what central advection's oscillations do).
+    pub fn new_extremes(&self, engine: &Engine) -> Vec<NewExtreme> {
+        let ir = &engine.ir;
+        let types = if engine.plan.mechanics {
+            ir.cell_types.len()
+        } else {
+            0
+        };
+        let rows: Vec<Vec<f64>> = self
+            .summary
+            .iter()
+            .map(|r| {
+                r.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        let mut found = Vec::new();
+        for (s, sp) in ir.species.iter().enumerate().filter(|(_, sp)| sp.advection) {
+            let (lo, hi) = (3 + types + 4 * s + 1, 3 + types + 4 * s + 2);
+            let (Some(first), true) = (rows.first(), rows.iter().all(|r| r.len() > hi)) else {
+                continue;
+            };
+            let initial = (first[lo], first[hi]);
+            let reached = rows
+                .iter()
+                .fold(initial, |(a, b), r| (a.min(r[lo]), b.max(r[hi])));
+            if reached.0 < initial.0 || reached.1 > initial.1 {
+                found.push(NewExtreme {
+                    species: sp.name.clone(),
+                    initial,
+                    reached,
+                });
+            }
+        }
+        found
     }
 
     /// Writes frame `k` of the engine's present state.
@@ -178,6 +302,14 @@ impl RunFolder {
         let path = self.dir.join("final.off");
         crate::io::off::write_off_file(&engine.tissue.to_off(), &path)
     }
+}
+
+/// An advected species beyond its initial range: frame 0's (min, max) and the run's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewExtreme {
+    pub species: String,
+    pub initial: (f64, f64),
+    pub reached: (f64, f64),
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename.

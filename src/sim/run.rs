@@ -23,18 +23,64 @@ pub struct Request {
     pub jit: bool,
 }
 
+impl Request {
+    /// FNV-1a 64, in hex, of the whole request (model path and text, `--set` values, seed,
+    /// end, frames, jit): a checkpoint names the request it belongs to, so that a `run.json`
+    /// edited after the run started (its model path, say) is not resumed.
+    pub fn hash(&self) -> String {
+        let json = serde_json::to_string(self).expect("a request serialises");
+        crate::hash::fnv1a64(json.as_bytes())
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     #[error("numerical failure: {0}")]
     Numerical(#[from] NumericalFailure),
     #[error("cannot write the run's output: {0}")]
     Io(#[from] io::Error),
+    /// A step panicked: a defect of PolyMorph, recorded before the program ends.
+    #[error("internal error: {0}")]
+    Internal(String),
 }
+
+impl RunError {
+    /// The exit code of a run that stopped this way (see [`crate::exit`]).
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            RunError::Numerical(_) => crate::exit::NUMERICAL,
+            RunError::Io(_) => crate::exit::IO,
+            RunError::Internal(_) => INTERNAL_EXIT,
+        }
+    }
+
+    /// What `run.json` says after `failed: `.
+    pub fn reason(&self) -> String {
+        match self {
+            RunError::Numerical(e) => e.to_string(),
+            e => e.to_string(),
+        }
+    }
+}
+
+/// The exit code of a panic (Rust's own), which a run records before it ends.
+pub const INTERNAL_EXIT: i32 = 101;
 
 /// Called after every frame is written: (engine, frame index); an error stops the run.
 pub type Progress<'a> = &'a mut dyn FnMut(&Engine, u64) -> io::Result<()>;
 
-/// Steps `engine` to the end, writing frames `first_frame..` into `folder`.
+/// A run's state in `run.json`: `status` and `exit_code`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    Running,
+    Finished,
+    /// Stopped: why, and the exit code.
+    Failed(String, i32),
+}
+
+/// Steps `engine` to the end, writing frames `first_frame..` into `folder`. Whatever stops
+/// it (a numerical failure, a file that cannot be written, a panic) is recorded in
+/// `run.json` as `failed: ...` with its exit code, as far as the disk still allows.
 pub fn run(
     engine: &mut Engine,
     folder: &mut RunFolder,
@@ -43,43 +89,70 @@ pub fn run(
     progress: Progress,
 ) -> Result<(), RunError> {
     let started = Instant::now();
+    let run_json = folder.dir.join("run.json");
+    let manifest = |engine: &Engine, status: &Status| -> io::Result<()> {
+        let json = manifest(engine, request, status, started.elapsed().as_secs_f64());
+        let text = serde_json::to_string_pretty(&json).expect("manifest serialises");
+        write_atomically(&run_json, text.as_bytes())
+    };
+    let body = std::panic::AssertUnwindSafe(|| {
+        steps(engine, folder, request, first_frame, progress, &manifest)
+    });
+    let result = std::panic::catch_unwind(body).unwrap_or_else(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Err(RunError::Internal(what))
+    });
+    if let Err(e) = &result {
+        let status = Status::Failed(e.reason(), e.exit_code());
+        if manifest(engine, &status).is_err() {
+            // A full disk may have no room for the temporary copy: the file itself, in place.
+            let json = manifest_json(engine, request, &status, started);
+            let _ = std::fs::write(&run_json, json.as_bytes());
+        }
+    }
+    result
+}
+
+fn manifest_json(engine: &Engine, request: &Request, status: &Status, started: Instant) -> String {
+    let json = manifest(engine, request, status, started.elapsed().as_secs_f64());
+    serde_json::to_string_pretty(&json).expect("manifest serialises")
+}
+
+/// The steps and frames of [`run`], `manifest` writing `run.json`.
+fn steps(
+    engine: &mut Engine,
+    folder: &mut RunFolder,
+    request: &Request,
+    first_frame: u64,
+    progress: Progress,
+    manifest: &dyn Fn(&Engine, &Status) -> io::Result<()>,
+) -> Result<(), RunError> {
     let every = engine.ir.time.every;
     let steps = engine.total_steps();
-    let run_json = folder.dir.join("run.json");
-    let manifest = |engine: &Engine, status: &str| -> io::Result<()> {
-        let json = manifest(engine, request, status, started.elapsed().as_secs_f64());
-        write_atomically(
-            &run_json,
-            serde_json::to_string_pretty(&json)
-                .expect("manifest serialises")
-                .as_bytes(),
-        )
-    };
-    manifest(engine, "running")?;
+    manifest(engine, &Status::Running)?;
     if first_frame == 0 {
-        if let Err(e) = engine.check_initial() {
-            manifest(engine, &format!("failed: {e}"))?;
-            return Err(e.into());
-        }
+        engine.check_initial()?;
         frame(engine, folder, request, 0)?;
         progress(engine, 0)?;
     }
     while engine.step < steps {
-        if let Err(e) = engine.advance() {
-            manifest(engine, &format!("failed: {e}"))?;
-            return Err(e.into());
-        }
+        engine.advance()?;
         if engine.step.is_multiple_of(every) {
             let k = engine.step / every;
+            engine.check_shapes()?;
             frame(engine, folder, request, k)?;
-            manifest(engine, "running")?;
+            manifest(engine, &Status::Running)?;
             progress(engine, k)?;
         }
     }
     let clock = Instant::now();
     folder.write_final(engine)?;
     engine.timers.output += clock.elapsed();
-    manifest(engine, "finished")?;
+    manifest(engine, &Status::Finished)?;
     Ok(())
 }
 
@@ -87,13 +160,23 @@ fn frame(engine: &mut Engine, folder: &mut RunFolder, request: &Request, k: u64)
     let clock = Instant::now();
     folder.write_frame(engine, k)?;
     let path = folder.dir.join("checkpoint.bin");
-    checkpoint::write(&path, engine, k, &request.model_hash)?;
+    checkpoint::write(&path, engine, k, request)?;
     engine.timers.output += clock.elapsed();
     Ok(())
 }
 
 /// The contents of `run.json`.
-pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> serde_json::Value {
+pub fn manifest(
+    engine: &Engine,
+    request: &Request,
+    status: &Status,
+    wall: f64,
+) -> serde_json::Value {
+    let (status, exit_code) = match status {
+        Status::Running => ("running".to_string(), None),
+        Status::Finished => ("finished".to_string(), Some(crate::exit::OK)),
+        Status::Failed(why, code) => (format!("failed: {why}"), Some(*code)),
+    };
     let ir = &engine.ir;
     // At the start (the model's values after --set), and now (after any event's set).
     let params: serde_json::Map<String, serde_json::Value> = ir
@@ -116,6 +199,7 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
     serde_json::json!({
         "polymorph": env!("CARGO_PKG_VERSION"),
         "status": status,
+        "exit_code": exit_code,
         "model": { "name": ir.name, "path": request.model_path, "hash": request.model_hash },
         "seed": request.seed,
         "threads": rayon::current_num_threads(),

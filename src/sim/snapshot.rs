@@ -45,9 +45,19 @@ pub fn frame_line(e: &Engine) -> String {
 
 /// Runs `e` to its end and returns the snapshot text.
 pub fn snapshot(e: &mut Engine) -> Result<String, NumericalFailure> {
+    snapshot_with(e, &[])
+}
+
+/// [`snapshot`] of a run made with the `--set` values `set`, which its header records (so
+/// that a snapshot made with other values differs from the first line on).
+pub fn snapshot_with(e: &mut Engine, set: &[(String, f64)]) -> Result<String, NumericalFailure> {
     let every = e.ir.time.every;
+    let set: String = set
+        .iter()
+        .map(|(name, v)| format!(", set {name}={}", super::output::number(*v)))
+        .collect();
     let mut out = format!(
-        "# polymorph snapshot of model {}: seed {}, dt {}, end {}, {} frames\n",
+        "# polymorph snapshot of model {}: seed {}, dt {}, end {}, {} frames{set}\n",
         e.ir.name,
         e.streams.seed,
         e.ir.time.dt,

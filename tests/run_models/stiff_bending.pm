@@ -1,5 +1,5 @@
-// Bending too stiff for dt: the cells turn inside out and the mechanics removes them (area
-// below min_area); the run finishes but must say so (tests/run.rs).
+// Bending too stiff for dt: the cell turns inside out in one step, and the run stops with
+// exit 3 naming the stiffness (tests/run.rs).
 model stiff_bending
 time { dt = 1e-4; end = 0.005; frames = 5 }
 domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }

@@ -69,6 +69,10 @@ pub struct CellList {
     fill: Vec<u32>,
 }
 
+/// The boxes a cell list may have at least (more with more vertices, 16 a vertex): about 8 MB
+/// of box arrays, far more than a tissue packed in its domain needs.
+const MAX_BOXES: usize = 1 << 20;
+
 /// How many places ahead the lanes' gather asks for its vertex's values.
 const AHEAD: usize = 16;
 
@@ -120,6 +124,14 @@ impl CellList {
         self.x0 = xmin;
         self.y0 = ymin;
         // One spare box on every side, so that the 3 x 3 neighbourhood never leaves the grid.
+        // A tissue spread far (a cell flung away before the engine stops the run) would ask for
+        // as many boxes as its bounding box holds: larger boxes keep their number bounded
+        // (every pair within reach is still found, in more work per box).
+        let boxes = |size: f64| ((xmax - xmin) / size + 3.0) * ((ymax - ymin) / size + 3.0);
+        let cap = (16 * n).max(MAX_BOXES) as f64;
+        while boxes(self.size) > cap && self.size < f64::MAX / 4.0 {
+            self.size *= 2.0;
+        }
         self.nx = ((xmax - xmin) / self.size) as usize + 3;
         self.ny = ((ymax - ymin) / self.size) as usize + 3;
         let (x0, y0, size, nx, ny) = (self.x0, self.y0, self.size, self.nx, self.ny);
