@@ -395,7 +395,8 @@ fn a_checkpoint_whose_header_promises_more_than_memory_is_refused() {
     std::fs::write(&path, &b).unwrap();
     assert_refused(&resume(&d), "says it holds 1048576.0 TiB, more than the");
     // One that only disagrees with the file's size is damaged.
-    b[8..16].copy_from_slice(&((b.len() + 8) as u64).to_le_bytes());
+    let longer = (b.len() + 8) as u64;
+    b[8..16].copy_from_slice(&longer.to_le_bytes());
     std::fs::write(&path, &b).unwrap();
     assert_refused(&resume(&d), "is damaged (its header gives its length as");
 }
