@@ -12,7 +12,7 @@
 
 use super::engine::{Counters, Engine};
 use super::error::RestoreError;
-use super::run::Request;
+use super::request::Request;
 use crate::hash::fnv1a64_bits;
 use crate::mechanics::Tissue;
 use std::io::{self, Read, Write};

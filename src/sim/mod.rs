@@ -14,5 +14,6 @@ pub mod numbers;
 pub mod output;
 pub mod plan;
 pub mod record;
+pub mod request;
 pub mod run;
 pub mod snapshot;

@@ -2,7 +2,7 @@
 //! it ran, and which files are that run's. `--force`, and a rerun into the default folder,
 //! delete only those files; a folder without such a `run.json` is never cleared.
 
-use super::run::Request;
+use super::request::Request;
 use std::path::{Path, PathBuf};
 
 /// The parts of a `run.json` that prove whose files are in its folder.
