@@ -65,6 +65,12 @@ fn finished_from(model: &Path, name: &str, extra: &[&str]) -> PathBuf {
     args.extend_from_slice(extra);
     let o = run(&args);
     assert!(o.status.success(), "{}", stderr(&o));
+    // As a kill at the last frame leaves it: a resume of a `finished` run reads nothing.
+    let path = d.join("run.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    json["status"] = "running".into();
+    std::fs::write(&path, serde_json::to_string_pretty(&json).unwrap()).unwrap();
     d
 }
 
