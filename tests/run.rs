@@ -431,6 +431,28 @@ fn cells_the_mechanics_removes_are_reported() {
     assert_eq!(last, 0, "the cells are gone: {summary}");
 }
 
+#[test]
+fn cells_that_turn_inside_out_stop_the_engine_instead_of_being_removed() {
+    // Bending too stiff for dt: the cell turns inside out in one step. The mechanics used to
+    // remove it for its area below min_area and the run finished (exit 0); it is a blow-up.
+    // `run` refuses this model before it starts, so the engine is driven directly.
+    let source = std::fs::read_to_string(model("stiff_bending.pm")).unwrap();
+    let file = model("stiff_bending.pm");
+    let ir = polymorph::lang::check::check_source(&source, &file, &Default::default())
+        .ir
+        .expect("the model checks");
+    let mut e = polymorph::sim::engine::Engine::new(ir, 1, true).unwrap();
+    let failure = (0..e.total_steps())
+        .find_map(|_| e.advance().err())
+        .expect("the engine stops");
+    let m = failure.to_string();
+    assert!(
+        m.contains("cell 0 (birth id 0) turned inside out in one step")
+            && m.contains("`bending_stiffness` = 1000"),
+        "{m}"
+    );
+}
+
 fn snapshot(args: &[&str]) -> Output {
     bin()
         .arg("snapshot")
