@@ -259,6 +259,7 @@ const WRAPPED: &[&str] = &[
     "cells",
     "kinetic",
     "species",
+    "state",
     "rules",
     "contact",
     "event",
@@ -286,6 +287,10 @@ fn wrapper(keyword: &str) -> Option<String> {
         "kinetic" => format!("{both}cells {{ motility = 1 }}\n"),
         // `reaction = -k2 * c2` (language.md §3.8, README.md).
         "species" => format!("{both}kinetic k2 = 0.1\n"),
+        // language.md §3.16: a state that reads the species `s` and the state `repressor`.
+        "state" => {
+            format!("{both}species s {{ diffusivity = 1 }}\nstate repressor {{ initial = 1 }}\n")
+        }
         // `rules` read c1, c2 and the type `differentiated` (language.md §3.9).
         "rules" => format!(
             "{both}cell types {{ founder, growing, differentiated }}\n\

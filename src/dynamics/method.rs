@@ -1,26 +1,7 @@
 //! The integrators a cell system may use, their order and their stability on the linear test
 //! equation y' = lambda y (the numbers `check` reports).
 
-use crate::ir::model::Choice;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// Explicit Euler: first order, stable while |1 + h lambda| <= 1.
-    Euler,
-    /// The classical fourth-order Runge-Kutta method.
-    Rk4,
-    /// RODAS4, an L-stable Rosenbrock method of order 4 with an embedded order-3 estimate
-    /// (Hairer & Wanner, Solving ODEs II, sec. IV.7), for stiff systems.
-    Rosenbrock,
-}
-
-impl Choice for Method {
-    const CHOICES: &'static [(&'static str, Self)] = &[
-        ("euler", Self::Euler),
-        ("rk4", Self::Rk4),
-        ("rosenbrock", Self::Rosenbrock),
-    ];
-}
+pub use crate::ir::model::CellMethod as Method;
 
 impl Method {
     pub fn order(self) -> u32 {

@@ -47,6 +47,10 @@ pub fn input_name(ir: &ModelIr, i: Input) -> String {
                 CellAttr::Species(k) => sp(k),
                 CellAttr::GradX(k) => format!("grad({}).x", sp(k)),
                 CellAttr::GradY(k) => format!("grad({}).y", sp(k)),
+                CellAttr::State(k) => ir
+                    .states
+                    .get(k as usize)
+                    .map_or(format!("state{k}"), |s| s.name.clone()),
             };
             format!("{owner}.{a}")
         }
@@ -92,6 +96,9 @@ pub fn dump(ir: &ModelIr) -> String {
     dump_setup(&mut o, ir);
     for s in &ir.species {
         dump_species(&mut o, ir, s);
+    }
+    for s in &ir.states {
+        dump_state(&mut o, ir, s);
     }
     dump_rules(&mut o, ir);
     dump_constants(&mut o, ir);
@@ -225,6 +232,23 @@ fn dump_species(o: &mut String, ir: &ModelIr, s: &Species) {
     );
 }
 
+/// One cell state: its initial value, what daughters get, its rate and its exchanges (the net
+/// rate the integrator follows is the rate less the exchanged fluxes).
+fn dump_state(o: &mut String, ir: &ModelIr, s: &CellState) {
+    let _ = writeln!(o, "state {}", s.name);
+    let _ = writeln!(o, "  initial {}", cell_value(ir, &s.initial));
+    let _ = writeln!(o, "  division {}", s.division.word());
+    let mut roots = vec![("rate".to_string(), s.rate)];
+    for e in &s.exchanges {
+        roots.push((
+            format!("exchange {}", ir.species[e.species as usize].name),
+            e.flux,
+        ));
+    }
+    roots.push(("net_rate".into(), s.net_rate));
+    let _ = write!(o, "  rate\n{}", expressions(ir, &roots));
+}
+
 /// The cell rules and contact rules, each block's expressions together.
 fn dump_rules(o: &mut String, ir: &ModelIr) {
     if !ir.cell_rules.is_empty() {
@@ -285,6 +309,14 @@ fn dump_constants(o: &mut String, ir: &ModelIr) {
         n.idw_radius
             .map_or_else(|| "default".to_string(), |r| format!("{r:?}"))
     );
+    if !ir.states.is_empty() {
+        let _ = writeln!(
+            o,
+            "cell numerics cell_method={} cell_dt={:?}",
+            n.cell_method.word(),
+            n.cell_dt
+        );
+    }
 }
 
 /// One event: its trigger and its actions.
@@ -319,6 +351,14 @@ fn dump_event(o: &mut String, ir: &ModelIr, e: &Event) {
                     o,
                     "  set {}\n{}",
                     ir.params[*param as usize].name,
+                    expressions(ir, &[("value".into(), *value)])
+                );
+            }
+            Action::SetState { state, value } => {
+                let _ = write!(
+                    o,
+                    "  set cell.{}\n{}",
+                    ir.states[*state as usize].name,
                     expressions(ir, &[("value".into(), *value)])
                 );
             }

@@ -50,6 +50,8 @@ pub enum CellAttr {
     /// The cell-averaged gradient of a species.
     GradX(u32),
     GradY(u32),
+    /// The value of a cell state (`state NAME { ... }`).
+    State(u32),
 }
 
 /// A value a kernel reads from its surroundings.

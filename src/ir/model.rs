@@ -440,6 +440,10 @@ pub struct Numerics {
     pub velocity_outside: VelocityOutside,
     /// Cutoff radius of the exterior IDW velocity interpolation.
     pub idw_radius: Option<f64>,
+    /// The integrator of the cell states, and its step (dt times or divided by a whole
+    /// number).
+    pub cell_method: CellMethod,
+    pub cell_dt: f64,
 }
 
 impl Choice for DiffusionScheme {
@@ -481,6 +485,76 @@ impl Choice for VelocityOutside {
     ];
 }
 
+/// What the daughters of a division get of a cell state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Division {
+    /// Both get the mother's value: the state is a concentration (its amount is the value
+    /// times the cell's area).
+    Copy,
+    /// The mother's value is shared in proportion to the daughters' areas: the state is an
+    /// amount, and the sum over the daughters is the mother's.
+    Split,
+}
+
+impl Choice for Division {
+    const CHOICES: &'static [(&'static str, Self)] =
+        &[("copy", Self::Copy), ("split", Self::Split)];
+}
+
+/// How the cell states are integrated in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CellMethod {
+    /// Explicit Euler: first order, stable while |1 + h lambda| <= 1.
+    Euler,
+    /// The classical fourth-order Runge-Kutta method.
+    Rk4,
+    /// RODAS4, an L-stable Rosenbrock method of order 4 (Hairer & Wanner, Solving ODEs II,
+    /// sec. IV.7), for stiff systems.
+    Rosenbrock,
+}
+
+impl Choice for CellMethod {
+    const CHOICES: &'static [(&'static str, Self)] = &[
+        ("euler", Self::Euler),
+        ("rk4", Self::Rk4),
+        ("rosenbrock", Self::Rosenbrock),
+    ];
+}
+
+/// A flux of amount from a cell state into a species on the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exchange {
+    pub species: u32,
+    /// Amount per unit time leaving the cell for the grid (negative: uptake); cell rule scope.
+    pub flux: Handle,
+    pub span: Span,
+}
+
+/// A state of every cell with its own time derivative.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellState {
+    pub name: String,
+    /// At the birth of a starting cell (daughters follow `division`).
+    pub initial: CellValue,
+    /// d state / dt as the model writes it (cell rule scope).
+    pub rate: Handle,
+    /// `rate` less what the exchanges carry out (divided by the area for a concentration):
+    /// what the integrator follows.
+    pub net_rate: Handle,
+    pub division: Division,
+    pub exchanges: Vec<Exchange>,
+    pub span: Span,
+}
+
+/// The Jacobian of the cell system: for each row (the states' net rates, then every
+/// exchange's flux in state order) its derivatives by each state and by `t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellJacobian {
+    /// Row-major: `d_states[row * states + j]` = d row / d state j.
+    pub d_states: Vec<Handle>,
+    pub d_time: Vec<Handle>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Trigger {
     At(f64),
@@ -494,6 +568,8 @@ pub enum Action {
     Remove(Option<Handle>),
     /// Give a mutable param a new value (a global-scope expression).
     Set { param: u32, value: Handle },
+    /// Give a cell state a new value in every cell (a cell-rule-scope expression).
+    SetState { state: u32, value: Handle },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -524,6 +600,9 @@ pub struct ModelIr {
     pub cell_attrs: Vec<CellAttrDef>,
     pub kinetics: Vec<Coefficient>,
     pub species: Vec<Species>,
+    pub states: Vec<CellState>,
+    /// d (net rates, fluxes) / d (states, t); empty rows when the model has no states.
+    pub cell_jacobian: CellJacobian,
     /// Cell rules that the model sets; in the order of [`CellRuleKind::ALL`].
     pub cell_rules: Vec<(CellRuleKind, Rule)>,
     pub pair_rules: Vec<(PairRuleKind, Rule)>,

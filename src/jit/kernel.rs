@@ -18,7 +18,7 @@
 //! calls through [`super::call`], which takes slices and checks them once.
 
 use crate::ir::expr::{Arena, Handle, Input, Ty};
-use crate::ir::model::{Action, Boundary, CellValue, ModelIr, Side, Trigger};
+use crate::ir::model::{Action, Boundary, CellMethod, CellValue, ModelIr, Side, Trigger};
 use crate::lang::ast::Span;
 
 /// An input array: base pointer and stride in elements.
@@ -76,8 +76,16 @@ pub enum Role {
     Pair,
     /// Once per step: `when` conditions of events and the values they set.
     Event,
-    /// Per cell: the `remove cells where` conditions of events.
+    /// Per cell: the `remove cells where` conditions of events and the values `set
+    /// cell.NAME` gives.
     Remove,
+    /// Per starting cell: the initial values of states given by expressions.
+    StateInitial,
+    /// Per cell: every state's net rate and every exchange's flux.
+    Rates,
+    /// Per cell: the derivatives of the rates and fluxes by the states and by `t` (for the
+    /// Rosenbrock method).
+    Jacobian,
 }
 
 impl Role {
@@ -90,6 +98,9 @@ impl Role {
             Role::Pair => "pair",
             Role::Event => "event",
             Role::Remove => "remove",
+            Role::StateInitial => "state initial",
+            Role::Rates => "rates",
+            Role::Jacobian => "jacobian",
         }
     }
 }
@@ -251,11 +262,15 @@ pub fn kernel_specs(ir: &ModelIr) -> Vec<KernelSpec> {
                 Action::Set { value, .. } => event.push((format!("{}.set{i}", e.name), *value)),
                 Action::Remove(Some(h)) => remove.push((format!("{}.remove{i}", e.name), *h)),
                 Action::Remove(None) => {}
+                Action::SetState { value, .. } => {
+                    remove.push((format!("{}.setstate{i}", e.name), *value))
+                }
             }
         }
     }
     push(Role::Event, event);
     push(Role::Remove, remove);
+    state_specs(ir, &mut push);
     for spec in &mut specs {
         spec.span = match spec.role {
             Role::Node | Role::Initial | Role::Boundary => ir
@@ -265,9 +280,49 @@ pub fn kernel_specs(ir: &ModelIr) -> Vec<KernelSpec> {
             Role::Cell => ir.cell_rules.first().map(|r| r.1.span),
             Role::Pair => ir.pair_rules.first().map(|r| r.1.span),
             Role::Event | Role::Remove => ir.events.first().map(|e| e.span),
+            Role::StateInitial | Role::Rates | Role::Jacobian => ir.states.first().map(|s| s.span),
         };
     }
     specs
+}
+
+/// The kernels of the cell states: initial values, rates and fluxes, and the Jacobian when
+/// the stiff method needs it. Output names: `rate.X`, `flux.X.SPECIES`, `d.ROW.J` (row of
+/// the net rates then the fluxes, column of a state) and `dt.ROW`.
+fn state_specs(ir: &ModelIr, push: &mut impl FnMut(Role, Vec<(String, Handle)>)) {
+    let initial = ir
+        .states
+        .iter()
+        .filter_map(|s| match s.initial {
+            CellValue::Expr(h) => Some((s.name.clone(), h)),
+            CellValue::Sampled(_) => None,
+        })
+        .collect();
+    push(Role::StateInitial, initial);
+    let mut rates: Vec<(String, Handle)> = ir
+        .states
+        .iter()
+        .map(|s| (format!("rate.{}", s.name), s.net_rate))
+        .collect();
+    for s in &ir.states {
+        for e in &s.exchanges {
+            let species = &ir.species[e.species as usize].name;
+            rates.push((format!("flux.{}.{species}", s.name), e.flux));
+        }
+    }
+    push(Role::Rates, rates);
+    if ir.numerics.cell_method == CellMethod::Rosenbrock && !ir.states.is_empty() {
+        let m = ir.states.len();
+        let jac = &ir.cell_jacobian;
+        let mut out = Vec::new();
+        for (row, &dt) in jac.d_time.iter().enumerate() {
+            for j in 0..m {
+                out.push((format!("d.{row}.{j}"), jac.d_states[row * m + j]));
+            }
+            out.push((format!("dt.{row}"), dt));
+        }
+        push(Role::Jacobian, out);
+    }
 }
 
 /// Runs a kernel through the interpreter with the kernel ABI (the `--no-jit` path and the

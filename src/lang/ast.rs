@@ -180,6 +180,25 @@ pub enum Action {
         value: Expr,
         span: Span,
     },
+    /// `set cell.NAME = value`: a cell state, in every cell.
+    SetState {
+        state: Ident,
+        value: Expr,
+        span: Span,
+    },
+}
+
+/// One line of a `state` block.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StateItem {
+    /// `initial = ...`, `initial ~ ...`, `rate = ...`, `division = copy`.
+    Setting(AttrDef),
+    /// `exchange SPECIES = flux`.
+    Exchange {
+        species: Ident,
+        flux: Expr,
+        span: Span,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -203,6 +222,10 @@ pub enum ItemKind {
     Species {
         name: Ident,
         items: Vec<SpeciesItem>,
+    },
+    State {
+        name: Ident,
+        items: Vec<StateItem>,
     },
     Rules(Vec<Setting>),
     Contact(Vec<Setting>),

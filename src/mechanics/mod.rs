@@ -14,4 +14,4 @@ pub mod topology;
 
 pub use params::{CellInputs, Field, MechParams, PairField};
 pub use step::{Mechanics, StepEvents};
-pub use tissue::Tissue;
+pub use tissue::{ColumnKind, Tissue};

@@ -13,6 +13,8 @@ pub enum Purpose {
     Attributes = 1,
     /// The random division axis of a cell whose shape is isotropic.
     DivisionAxis = 2,
+    /// A starting cell's drawn initial states.
+    States = 3,
 }
 
 /// The source of every random stream of one run.

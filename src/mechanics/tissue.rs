@@ -9,6 +9,20 @@ pub use crate::geometry::{
 use crate::io::off::OffTissue;
 use rayon::prelude::*;
 
+/// What a per-cell column holds, for division and removal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColumnKind {
+    /// Copied to both daughters; nothing is counted when a cell is removed.
+    #[default]
+    Plain,
+    /// An amount: shared between the daughters in proportion to their areas (the sum is the
+    /// mother's); a removed cell's value is counted in `removed`.
+    Amount,
+    /// A concentration: copied to both daughters; a removed cell's value times its area is
+    /// counted in `removed`.
+    Concentration,
+}
+
 /// Polygon cells and their vertices.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Tissue {
@@ -35,8 +49,14 @@ pub struct Tissue {
     pub birth_id: Vec<u64>,
     pub birth_time: Vec<f64>,
     /// Further per-cell values kept in step with the cells through division and removal
-    /// (sampled attributes, gathered concentrations, ...). Daughters copy the mother's.
+    /// (sampled attributes, gathered concentrations, states, ...). Daughters copy the
+    /// mother's, except in [`ColumnKind::Amount`] columns.
     pub columns: Vec<Vec<f64>>,
+    /// Per column: how division and removal treat it.
+    pub column_kinds: Vec<ColumnKind>,
+    /// Per column: the amount that removed cells carried out of the tissue (0 but for the
+    /// amount and concentration columns).
+    pub removed: Vec<f64>,
     pub next_birth_id: u64,
 }
 
@@ -97,7 +117,14 @@ impl Tissue {
 
     /// Adds a per-cell column (filled with `value`) and returns its index.
     pub fn add_column(&mut self, value: f64) -> usize {
+        self.add_column_of(value, ColumnKind::Plain)
+    }
+
+    /// Adds a per-cell column of the given kind (filled with `value`).
+    pub fn add_column_of(&mut self, value: f64, kind: ColumnKind) -> usize {
         self.columns.push(vec![value; self.cell_count()]);
+        self.column_kinds.push(kind);
+        self.removed.push(0.0);
         self.columns.len() - 1
     }
 
@@ -226,6 +253,20 @@ impl Tissue {
         assert_eq!(keep.len(), self.cell_count());
         if keep.iter().all(|&k| k) {
             return;
+        }
+        // What the removed cells carry out of the amount and concentration columns.
+        for c in 0..self.columns.len() {
+            let kind = self.column_kinds.get(c).copied().unwrap_or_default();
+            if kind == ColumnKind::Plain {
+                continue;
+            }
+            for p in (0..keep.len()).filter(|&p| !keep[p]) {
+                let v = self.columns[c][p];
+                self.removed[c] += match kind {
+                    ColumnKind::Amount => v,
+                    _ => v * self.area(p),
+                };
+            }
         }
         let mut w = 0;
         let mut offsets = vec![0];

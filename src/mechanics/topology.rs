@@ -4,7 +4,7 @@
 use super::parallel::CELLS_PER_TASK;
 use super::params::MechParams;
 use super::random::{Purpose, Streams};
-use super::tissue::Tissue;
+use super::tissue::{ColumnKind, Tissue};
 use crate::geometry::{polygon_area, polygon_centroid, polygon_perimeter, second_moments};
 use rand::Rng;
 use rayon::prelude::*;
@@ -323,6 +323,16 @@ pub fn divide(
     let first = t.next_birth_id;
     t.next_birth_id += 1;
     let q = append_like(t, p, &r2, a0 - a0_1, time);
+    // Amounts are shared by area; the second daughter takes what the first does not, so
+    // the two add up to the mother's amount.
+    for (c, kind) in t.column_kinds.iter().enumerate() {
+        if *kind == ColumnKind::Amount {
+            let whole = t.columns[c][p];
+            let first = whole * (a1 / (a1 + a2));
+            t.columns[c][p] = first;
+            t.columns[c][q] = whole - first;
+        }
+    }
     replace_vertices(t, p, &r1);
     t.target_area[p] = a0_1;
     t.birth_id[p] = first;

@@ -2,9 +2,9 @@
 //! removal compacts it with the cell): the sampled attributes, the sampled coefficients, the
 //! gathered concentrations and gradients, and the cell rules' last values.
 
-use crate::ir::model::{CellValue, Distribution, ModelIr};
-use crate::mechanics::Tissue;
+use crate::ir::model::{CellValue, Distribution, Division, ModelIr};
 use crate::mechanics::random::{self, Purpose, Streams};
+use crate::mechanics::{ColumnKind, Tissue};
 
 /// Which column holds what.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +22,8 @@ pub struct Layout {
     pub grad_y: Vec<usize>,
     /// The cell kernel's outputs by name (`type`, `growth_rate`, `acceleration.x`, ...).
     pub rule: Vec<(String, usize)>,
+    /// Per cell state (`ir.states`).
+    pub state: Vec<usize>,
     pub count: usize,
 }
 
@@ -94,6 +96,8 @@ impl Layout {
         let grad_x = ir.species.iter().map(|_| next()).collect();
         let grad_y = ir.species.iter().map(|_| next()).collect();
         let rule: Vec<(String, usize)> = rule_outputs.iter().map(|r| (r.clone(), next())).collect();
+        // Last, so that a model without states keeps the columns it always had.
+        let state: Vec<usize> = ir.states.iter().map(|_| next()).collect();
         let column_of = |name: &str| rule.iter().find(|(n, _)| n == name).map(|(_, c)| *c);
         let kinetic = kinetic
             .into_iter()
@@ -119,6 +123,7 @@ impl Layout {
             grad_x,
             grad_y,
             rule,
+            state,
             count: n,
         }
     }
@@ -127,14 +132,36 @@ impl Layout {
         self.rule.iter().find(|(n, _)| n == name).map(|(_, c)| *c)
     }
 
-    /// Adds the columns to a fresh tissue and draws every cell's values.
+    /// Adds the columns to a fresh tissue and draws every cell's values, the drawn initial
+    /// states included (states given by an expression are the engine's to evaluate).
     pub fn install(&self, ir: &ModelIr, t: &mut Tissue, streams: &Streams) {
         assert!(t.columns.is_empty(), "a fresh tissue");
         for _ in 0..self.count {
             t.add_column(0.0);
         }
+        for (s, &col) in ir.states.iter().zip(&self.state) {
+            t.column_kinds[col] = match s.division {
+                Division::Copy => ColumnKind::Concentration,
+                Division::Split => ColumnKind::Amount,
+            };
+        }
         for p in 0..t.cell_count() {
             self.draw_cell(ir, t, p, streams);
+            self.draw_states(ir, t, p, streams);
+        }
+    }
+
+    /// Draws cell `p`'s initial states from their distributions, from a stream of its own (a
+    /// daughter's states follow its mother's, not a draw).
+    fn draw_states(&self, ir: &ModelIr, t: &mut Tissue, p: usize, streams: &Streams) {
+        if ir.states.is_empty() {
+            return;
+        }
+        let mut rng = streams.rng(t.birth_id[p], Purpose::States);
+        for (s, &col) in ir.states.iter().zip(&self.state) {
+            if let CellValue::Sampled(d) = &s.initial {
+                t.columns[col][p] = draw(d, &mut rng);
+            }
         }
     }
 

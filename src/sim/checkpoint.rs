@@ -8,7 +8,7 @@
 use super::engine::{Counters, Engine};
 use super::error::RestoreError;
 use crate::hash::fnv1a64_bits;
-use crate::mechanics::Tissue;
+use crate::mechanics::{ColumnKind, Tissue};
 use std::io::{self, Read, Write};
 use std::path::Path;
 
@@ -280,6 +280,15 @@ fn encode_tissue(e: &mut Enc, t: &Tissue) {
     for c in &t.columns {
         e.f64s(c);
     }
+    // A model with states also keeps what removed cells carried out.
+    if has_amounts(t) {
+        e.f64s(&t.removed);
+    }
+}
+
+/// Whether the tissue has columns whose removal is counted (the model has states).
+fn has_amounts(t: &Tissue) -> bool {
+    t.column_kinds.iter().any(|k| *k != ColumnKind::Plain)
 }
 
 /// Values that must be below `limit` (flags, phases, cell types), checked before narrowing.
@@ -296,7 +305,8 @@ fn below(v: Vec<u64>, limit: u64, what: Flags) -> Result<Vec<u64>> {
     }
 }
 
-fn decode_tissue(d: &mut Dec, cell_types: u64) -> Result<Tissue> {
+/// Decodes a tissue whose columns are of `kinds` (the model's).
+fn decode_tissue(d: &mut Dec, cell_types: u64, kinds: &[ColumnKind]) -> Result<Tissue> {
     let mut t = Tissue::new();
     t.x = d.f64s()?;
     t.y = d.f64s()?;
@@ -322,6 +332,18 @@ fn decode_tissue(d: &mut Dec, cell_types: u64) -> Result<Tissue> {
     t.next_birth_id = d.u64()?;
     let nc = d.len(8)?;
     t.columns = (0..nc).map(|_| d.f64s()).collect::<Result<_>>()?;
+    if nc != kinds.len() {
+        return Err(Invalid::Columns(nc).into());
+    }
+    t.column_kinds = kinds.to_vec();
+    t.removed = if has_amounts(&t) {
+        d.f64s()?
+    } else {
+        vec![0.0; nc]
+    };
+    if t.removed.len() != nc {
+        return Err(Invalid::Columns(nc).into());
+    }
     let n = t.offsets.len().saturating_sub(1);
     let nv = *t.offsets.last().unwrap_or(&0);
     let cell_ok = [
@@ -520,10 +542,11 @@ pub fn read(path: &Path, engine: &mut Engine, model_hash: &str) -> Result<Resume
         }
         .into());
     }
-    let tissue = decode_tissue(&mut d, engine.ir.cell_types.len() as u64)?;
-    if tissue.columns.len() != engine.tissue.columns.len() {
-        return Err(Invalid::Columns(tissue.columns.len()).into());
-    }
+    let tissue = decode_tissue(
+        &mut d,
+        engine.ir.cell_types.len() as u64,
+        &engine.tissue.column_kinds,
+    )?;
     let nf = d.len(8)?;
     let fields = (0..nf).map(|_| d.f64s()).collect::<Result<Vec<_>>>()?;
     let counters: Counters = serde_json::from_str(&d.str()?).map_err(|_| Invalid::Counters)?;

@@ -5,7 +5,9 @@ use super::cells::Layout;
 use super::error::{Failure, GridNode, RestoreError, Stage, StageError, VertexQuantity};
 use super::exec::{KernelRef, Kernels};
 use super::grid::GridState;
+use super::inputs::{PairContext, PairStore, StepInputs, run_once};
 use super::plan::Plan;
+use super::states::{CellDynamics, CellSystem, deposit};
 use crate::ir::expr::{CellAttr, CellRef, Input};
 use crate::ir::model::{
     Action, Boundary, CellRuleKind, CellValue, ModelIr, PairRuleKind, Side, Tissue as TissueDef,
@@ -14,9 +16,8 @@ use crate::ir::model::{
 use crate::jit::call::Arg;
 use crate::jit::kernel::{Output, Role};
 use crate::mechanics::forces::Walls;
-use crate::mechanics::params::{Field, PairField};
 use crate::mechanics::random::Streams;
-use crate::mechanics::{CellInputs, MechParams, Mechanics, Tissue};
+use crate::mechanics::{MechParams, Mechanics, Tissue};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
@@ -36,6 +37,9 @@ pub struct Counters {
     pub events_fired: u64,
     pub divisions: u64,
     pub removals: u64,
+    /// Steps of the cell states' integrator (each covering `cell_dt`).
+    #[serde(default)]
+    pub cell_dynamics: u64,
 }
 
 /// Wall time per stage.
@@ -46,18 +50,20 @@ pub struct StageTimers {
     pub chemistry: Duration,
     pub gather: Duration,
     pub rules: Duration,
+    pub states: Duration,
     pub events: Duration,
     pub output: Duration,
 }
 
 impl StageTimers {
-    pub fn entries(&self) -> [(&'static str, Duration); 7] {
+    pub fn entries(&self) -> [(&'static str, Duration); 8] {
         [
             ("mechanics", self.mechanics),
             ("scatter", self.scatter),
             ("chemistry", self.chemistry),
             ("gather", self.gather),
             ("rules", self.rules),
+            ("states", self.states),
             ("events", self.events),
             ("output", self.output),
         ]
@@ -85,6 +91,8 @@ pub struct Engine {
     pub counters: Counters,
     pub timers: StageTimers,
     pub grid: Option<GridState>,
+    /// The cell states' integrator (a model with states only).
+    dynamics: Option<CellDynamics>,
 }
 
 fn param_values(ir: &ModelIr) -> Vec<f64> {
@@ -157,7 +165,12 @@ impl Engine {
             counters: Counters::default(),
             timers: StageTimers::default(),
             grid: None,
+            dynamics: None,
         };
+        if e.plan.cell_dynamics {
+            e.initial_states().map_err(SetupError::Numerical)?;
+            e.dynamics = Some(CellDynamics::new(&e.ir));
+        }
         if e.plan.mechanics {
             // The coefficients given by expressions, which the first scatter reads.
             e.cell_rules(true);
@@ -201,6 +214,31 @@ impl Engine {
     /// solver conserves with zero-flux sides. 0 without a grid.
     pub fn amount(&self, s: usize) -> f64 {
         self.grid.as_ref().map_or(0.0, |g| g.chem.mass(s))
+    }
+
+    /// Each cell's value of state `s` (`ir.states[s]`).
+    pub fn state(&self, s: usize) -> &[f64] {
+        &self.tissue.columns[self.layout.state[s]]
+    }
+
+    /// State `s` over the cells: its mean value, the amount the cells hold (the sum of the
+    /// values for a `split` state, of value times area for a `copy` one) and the amount that
+    /// removed cells carried out of the tissue.
+    pub fn state_totals(&self, s: usize) -> (f64, f64, f64) {
+        let t = &self.tissue;
+        let col = self.layout.state[s];
+        let v = &t.columns[col];
+        let n = v.len();
+        let mean = if n == 0 {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / n as f64
+        };
+        let total = match self.ir.states[s].division {
+            crate::ir::model::Division::Split => v.iter().sum(),
+            crate::ir::model::Division::Copy => (0..n).map(|p| v[p] * t.area(p)).sum(),
+        };
+        (mean, total, t.removed[col])
     }
 
     /// Puts a saved state in place (see [`super::checkpoint`]).
@@ -257,6 +295,100 @@ impl Engine {
     /// The number of steps of the whole run.
     pub fn total_steps(&self) -> u64 {
         self.ir.time.steps
+    }
+
+    /// The starting cells' states given by expressions (the drawn ones are drawn with the
+    /// attributes); every initial state must be a number.
+    fn initial_states(&mut self) -> Result<(), NumericalFailure> {
+        let n = self.tissue.cell_count();
+        if let Some(k) = self.kernels.get(Role::StateInitial)
+            && n > 0
+        {
+            let outs = self.run_per_cell(&k, n);
+            for (name, o) in &k.kernel.outputs {
+                let s = self
+                    .ir
+                    .states
+                    .iter()
+                    .position(|s| s.name == *name)
+                    .expect("a state");
+                let col = &mut self.tissue.columns[self.layout.state[s]];
+                match *o {
+                    Output::Const(v) => col.fill(v),
+                    Output::Slot(j) => col.copy_from_slice(&outs[j]),
+                }
+            }
+        }
+        self.check_states(true)
+    }
+
+    /// A state that is not a finite number stops the run at the first such cell.
+    fn check_states(&self, initial: bool) -> Result<(), NumericalFailure> {
+        for (s, &col) in self.layout.state.iter().enumerate() {
+            if let Some(p) = self.tissue.columns[col].iter().position(|v| !v.is_finite()) {
+                return Err(self.failed(Failure::State {
+                    state: self.ir.states[s].name.clone(),
+                    cell: p,
+                    birth_id: self.tissue.birth_id[p],
+                    initial,
+                    value: self.tissue.columns[col][p],
+                }));
+            }
+        }
+        Ok(())
+    }
+
+    /// The cell states' integrator over the step just taken, then the exchanged amounts onto
+    /// the grid.
+    fn step_states(&mut self) -> Result<(), NumericalFailure> {
+        let Some(mut d) = self.dynamics.take() else {
+            return Ok(());
+        };
+        let r = if d.due(self.step) && self.tissue.cell_count() > 0 {
+            self.states_with(&mut d)
+        } else {
+            Ok(())
+        };
+        self.dynamics = Some(d);
+        r
+    }
+
+    fn states_with(&mut self, d: &mut CellDynamics) -> Result<(), NumericalFailure> {
+        let clock = Instant::now();
+        let n = self.tissue.cell_count();
+        let (m, e) = (self.layout.state.len(), d.exchanges.len());
+        // The states, then the amounts each exchange exports (from 0), state-major.
+        let mut y = vec![0.0; (m + e) * n];
+        for (k, &col) in self.layout.state.iter().enumerate() {
+            y[k * n..(k + 1) * n].copy_from_slice(&self.tissue.columns[col]);
+        }
+        let stepped = {
+            let frozen = |i: Input| self.cell_input(i);
+            let mut sys = CellSystem::new(&self.kernels, m, e, n, &frozen);
+            d.advance(&mut sys, self.time, &mut y)
+        };
+        if let Err(crate::dynamics::step::StepError::Singular { cell }) = stepped {
+            return Err(self.failed(Failure::Singular {
+                cell,
+                birth_id: self.tissue.birth_id[cell],
+                cell_dt: d.h,
+            }));
+        }
+        for (k, &col) in self.layout.state.iter().enumerate() {
+            self.tissue.columns[col].copy_from_slice(&y[k * n..(k + 1) * n]);
+        }
+        self.check_states(false)?;
+        if let Some(g) = &mut self.grid
+            && let Some(c) = &g.coupling
+        {
+            for (x, &(_, species)) in d.exchanges.iter().enumerate() {
+                let amounts = &y[(m + x) * n..(m + x + 1) * n];
+                deposit(&mut g.chem, c.parent(), &self.tissue, species, amounts);
+            }
+        }
+        self.counters.cell_dynamics += 1;
+        self.timers.states += clock.elapsed();
+        Ok(())
     }
 
     /// The stages after mechanics: scatter, chemistry, gather, cell rules.
@@ -415,6 +547,7 @@ impl Engine {
             r?;
             self.gather()?;
         }
+        self.step_states()?;
         self.couple()?;
         if self.plan.events {
             let clock = Instant::now();
@@ -545,6 +678,7 @@ impl Engine {
                 CellAttr::Species(s) => col(self.layout.conc[s as usize]),
                 CellAttr::GradX(s) => col(self.layout.grad_x[s as usize]),
                 CellAttr::GradY(s) => col(self.layout.grad_y[s as usize]),
+                CellAttr::State(s) => col(self.layout.state[s as usize]),
             },
             Input::Time => vec![self.time; n],
             Input::Param(p) => vec![self.params[p as usize]; n],
@@ -703,6 +837,12 @@ impl Engine {
                         self.counters.removals += removed as u64;
                         removed_any |= removed > 0;
                     }
+                    Action::SetState { state, .. } => {
+                        let values = self.per_cell_values(&format!("{name}.setstate{i}"));
+                        let col = self.layout.state[*state as usize];
+                        self.tissue.columns[col] = values;
+                        self.check_states(false)?;
+                    }
                 }
             }
             // A removal or a new param value changes what the rules see.
@@ -763,6 +903,20 @@ impl Engine {
         outs
     }
 
+    /// Per cell: the value of the named output of the per-cell event kernel.
+    fn per_cell_values(&self, name: &str) -> Vec<f64> {
+        let n = self.tissue.cell_count();
+        let k = self
+            .kernels
+            .get(Role::Remove)
+            .expect("a per-cell event kernel");
+        match k.kernel.output(name) {
+            Some(Output::Const(v)) => vec![v; n],
+            Some(Output::Slot(s)) if n > 0 => self.run_per_cell(&k, n).swap_remove(s),
+            _ => vec![0.0; n],
+        }
+    }
+
     /// Per cell: whether the named remove condition holds.
     fn eval_remove(&self, name: &str) -> Vec<bool> {
         let n = self.tissue.cell_count();
@@ -777,126 +931,5 @@ impl Engine {
                 .map(|&v| v != 0.0)
                 .collect(),
         }
-    }
-}
-
-/// One output of the pair kernel for one pair, reading each input through `value`.
-fn eval_pair(k: &KernelRef, slot: usize, value: impl Fn(Input) -> f64) -> f64 {
-    let values: Vec<f64> = k.kernel.inputs.iter().map(|&i| value(i)).collect();
-    run_once(k, &values)[slot]
-}
-
-/// A kernel for one element, its inputs given in input order: its computed outputs.
-fn run_once(k: &KernelRef, values: &[f64]) -> Vec<f64> {
-    let args: Vec<Arg> = values.iter().map(|&v| Arg::Broadcast(v)).collect();
-    let mut outs = vec![0.0; k.kernel.computed.len()];
-    let mut out_arrays: Vec<&mut [f64]> = outs.chunks_mut(1).collect();
-    k.run(&args, &mut out_arrays, 1);
-    outs
-}
-
-/// What the mechanics reads per cell in one step (owned copies).
-struct StepInputs {
-    /// area_stiffness, contractility, line_tension, bending_stiffness: rule values or constant.
-    stiffness: [(Option<Vec<f64>>, f64); 4],
-    growth_rate: Vec<f64>,
-    max_area: Vec<f64>,
-    acceleration: Option<(Vec<f64>, Vec<f64>)>,
-    /// What the pair kernel reads about each cell (when it is called per contact).
-    per_cell: Vec<Vec<f64>>,
-}
-
-impl StepInputs {
-    fn cell_inputs<'a>(
-        &'a self,
-        adhesion: PairField<'a>,
-        friction: PairField<'a>,
-    ) -> CellInputs<'a> {
-        let f = |i: usize| match &self.stiffness[i] {
-            (Some(v), _) => Field::PerCell(v),
-            (None, c) => Field::Uniform(*c),
-        };
-        CellInputs {
-            area_stiffness: f(0),
-            contractility: f(1),
-            line_tension: f(2),
-            bending_stiffness: f(3),
-            growth_rate: Field::PerCell(&self.growth_rate),
-            max_area: Field::PerCell(&self.max_area),
-            acceleration: self.acceleration.as_ref().map(|(x, y)| (&x[..], &y[..])),
-            adhesion,
-            friction,
-        }
-    }
-}
-
-/// Storage for one pair coefficient's table or per-contact function.
-#[derive(Default)]
-struct PairStore<'a> {
-    table: Vec<f64>,
-    call: Option<Box<dyn Fn(usize, usize) -> f64 + Sync + 'a>>,
-}
-
-struct PairContext<'a> {
-    kernels: &'a Kernels,
-    ir: &'a ModelIr,
-    plan: &'a Plan,
-    time: f64,
-    params: &'a [f64],
-    per_cell: &'a [Vec<f64>],
-    calls: &'a AtomicU64,
-}
-
-impl<'a> PairContext<'a> {
-    /// A pair coefficient: the rule if there is one, else the mechanics constant.
-    fn field<'s>(&self, kind: PairRuleKind, store: &'s mut PairStore<'a>) -> PairField<'s>
-    where
-        'a: 's,
-    {
-        let constant = PairField::Uniform(self.ir.mechanics.get(kind.name()));
-        let Some(k) = self.kernels.get(Role::Pair) else {
-            return constant;
-        };
-        let slot = match k.kernel.output(kind.name()) {
-            None => return constant,
-            Some(Output::Const(v)) => return PairField::Uniform(v),
-            Some(Output::Slot(s)) => s,
-        };
-        let types = self.ir.cell_types.len().max(1);
-        if !self.plan.pair_kernel {
-            // Depends on the two types (and params, time) only: one call per pair of types.
-            store.table.clear();
-            for ta in 0..types {
-                for tb in 0..types {
-                    store.table.push(eval_pair(&k, slot, |i| match i {
-                        Input::Cell(CellRef::A, CellAttr::Type) => ta as f64,
-                        Input::Cell(CellRef::B, CellAttr::Type) => tb as f64,
-                        Input::Time => self.time,
-                        Input::Param(p) => self.params[p as usize],
-                        _ => unreachable!("the plan checked the pair kernel's inputs"),
-                    }));
-                }
-            }
-            return PairField::ByType {
-                table: &store.table[..],
-                types,
-            };
-        }
-        let (kernels, per_cell, calls) = (self.kernels, self.per_cell, self.calls);
-        let f = move |a: usize, b: usize| {
-            calls.fetch_add(1, Ordering::Relaxed);
-            let k = kernels.get(Role::Pair).expect("a pair kernel");
-            let inputs = &k.kernel.inputs;
-            eval_pair(&k, slot, |i| {
-                let at = inputs.iter().position(|&j| j == i).expect("an input");
-                match i {
-                    Input::Cell(CellRef::A, _) => per_cell[at][a],
-                    Input::Cell(CellRef::B, _) => per_cell[at][b],
-                    _ => per_cell[at][0],
-                }
-            })
-        };
-        store.call = Some(Box::new(f));
-        PairField::Fn(store.call.as_deref().expect("just set"))
     }
 }

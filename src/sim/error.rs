@@ -133,6 +133,20 @@ pub enum Failure {
         length: f64,
         limit: f64,
     },
+    /// A cell state after the cells' step (`initial`: its value at the start).
+    State {
+        state: String,
+        cell: usize,
+        birth_id: u64,
+        initial: bool,
+        value: f64,
+    },
+    /// The stiff integrator's matrix of a cell is singular.
+    Singular {
+        cell: usize,
+        birth_id: u64,
+        cell_dt: f64,
+    },
     /// A grid stage that failed.
     Stage { stage: Stage, error: StageError },
 }
@@ -145,9 +159,10 @@ impl Failure {
             | Failure::Initial { value, .. }
             | Failure::Boundary { value, .. }
             | Failure::Rule { value, .. }
-            | Failure::Vertex { value, .. } => Some(value),
+            | Failure::Vertex { value, .. }
+            | Failure::State { value, .. } => Some(value),
             Failure::Edge { length, .. } => Some(length),
-            Failure::Stage { .. } => None,
+            Failure::Stage { .. } | Failure::Singular { .. } => None,
         }
     }
 
@@ -164,6 +179,23 @@ impl Failure {
             Failure::Rule { rule, .. } => write!(f, "the rule value `{rule}`"),
             Failure::Vertex { quantity, .. } => write!(f, "{}", quantity.name()),
             Failure::Edge { limit, .. } => write!(f, "an edge's length (more than {limit} x lmax)"),
+            Failure::State {
+                state,
+                initial: false,
+                ..
+            } => write!(f, "the state `{state}`"),
+            Failure::State {
+                state,
+                initial: true,
+                ..
+            } => {
+                write!(f, "the initial value of the state `{state}`")
+            }
+            Failure::Singular { cell_dt, .. } => write!(
+                f,
+                "the stiff integrator's matrix I / (h gamma) - J is singular (cell_dt = {});",
+                readable(*cell_dt)
+            ),
             Failure::Stage { stage, error } => write!(f, "{} failed: {error};", stage.name()),
         }
     }
@@ -194,6 +226,9 @@ impl Failure {
                 birth_id,
                 ..
             } => write!(f, "at vertex {vertex} of cell {cell} (birth id {birth_id})"),
+            Failure::State { cell, birth_id, .. } | Failure::Singular { cell, birth_id, .. } => {
+                write!(f, "in cell {cell} (birth id {birth_id})")
+            }
             Failure::Stage { .. } => Ok(()),
         }
     }

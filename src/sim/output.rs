@@ -208,6 +208,8 @@ fn write_cells(path: &Path, engine: &mut Engine) -> io::Result<()> {
                     Some(t.columns[layout.attr[i]].clone())
                 } else if let Some(s) = ir.species.iter().position(|s| s.name == other) {
                     Some(t.columns[layout.conc[s]].clone())
+                } else if let Some(s) = ir.states.iter().position(|s| s.name == other) {
+                    Some(t.columns[layout.state[s]].clone())
                 } else {
                     ir.kinetics.iter().position(|k| k.name == other).map(|k| {
                         match layout.kinetic[k] {
@@ -354,6 +356,11 @@ fn summary_header(engine: &Engine) -> String {
             h.push(format!("{}_{q}", s.name));
         }
     }
+    for s in &engine.ir.states {
+        for q in ["mean", "total", "removed"] {
+            h.push(format!("{}_{q}", s.name));
+        }
+    }
     h.join(",") + "\n"
 }
 
@@ -384,6 +391,10 @@ fn summary_row(engine: &Engine) -> String {
         }
         let mean = sum / f.len().max(1) as f64;
         r.extend([engine.amount(s), lo, hi, mean].iter().map(|&v| number(v)));
+    }
+    for s in 0..engine.ir.states.len() {
+        let (mean, total, removed) = engine.state_totals(s);
+        r.extend([mean, total, removed].iter().map(|&v| number(v)));
     }
     r.join(",")
 }

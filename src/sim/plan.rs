@@ -3,7 +3,9 @@
 //! `polymorph check` prints it.
 
 use crate::ir::expr::{CellAttr, Input};
-use crate::ir::model::{CellRuleKind, CellValue, ModelIr, PairRuleKind, Tissue as TissueDef};
+use crate::ir::model::{
+    CellRuleKind, CellValue, Choice, ModelIr, PairRuleKind, Tissue as TissueDef,
+};
 use crate::jit::kernel::{Kernel, Role, kernel_specs};
 
 /// What one species needs gathered into the cells.
@@ -30,6 +32,8 @@ pub struct Plan {
     /// Per species.
     pub gather: Vec<Gather>,
     pub cell_rules: bool,
+    /// The cells' states step with their integrator.
+    pub cell_dynamics: bool,
     /// The pair rules need a kernel call per contact (not folded, not a table by type).
     pub pair_kernel: bool,
     pub events: bool,
@@ -97,6 +101,7 @@ impl Plan {
         );
         let coupled = coupling(ir, &kernels, grid, mechanics, &mut effects);
         let (cell_rules, pair_kernel) = rules(ir, &kernels, mechanics, &mut effects);
+        let cell_dynamics = dynamics(ir, mechanics, &mut effects);
         let events = !ir.events.is_empty();
         effects.say("events", events, format!("{} event(s)", ir.events.len()));
         let (division, growth) = mechanics_terms(ir, mechanics, &mut effects);
@@ -107,6 +112,7 @@ impl Plan {
             velocity: coupled.velocity,
             gather: coupled.gather,
             cell_rules,
+            cell_dynamics,
             pair_kernel,
             events,
             division,
@@ -156,6 +162,14 @@ fn scatter_reasons(ir: &ModelIr, kernels: &[Kernel]) -> Vec<String> {
             }
         }
     }
+    for st in &ir.states {
+        for e in &st.exchanges {
+            why.push(format!(
+                "state {} exchanges with {}",
+                st.name, ir.species[e.species as usize].name
+            ));
+        }
+    }
     // Grid outputs that show the cells.
     for name in &ir.output.grid {
         if name == "parent" || name == "inside" {
@@ -174,7 +188,13 @@ fn scatter_reasons(ir: &ModelIr, kernels: &[Kernel]) -> Vec<String> {
 /// Per species: what the cell, pair and remove kernels and the cell outputs read of it.
 fn gather_reads(ir: &ModelIr, kernels: &[Kernel]) -> Vec<Gather> {
     let mut gather = vec![Gather::default(); ir.species.len()];
-    for role in [Role::Cell, Role::Pair, Role::Remove] {
+    for role in [
+        Role::Cell,
+        Role::Pair,
+        Role::Remove,
+        Role::Rates,
+        Role::Jacobian,
+    ] {
         if let Some(k) = by_role(kernels, role) {
             for input in &k.inputs {
                 if let Input::Cell(_, a) = input {
@@ -303,6 +323,44 @@ fn rules(ir: &ModelIr, kernels: &[Kernel], mechanics: bool, effects: &mut Effect
         },
     );
     (cell_rules, pair_kernel)
+}
+
+/// The cell states: whether they step, with which method and how often.
+fn dynamics(ir: &ModelIr, mechanics: bool, effects: &mut Effects) -> bool {
+    let on = mechanics && !ir.states.is_empty();
+    let why = if ir.states.is_empty() {
+        "no states".to_string()
+    } else if !mechanics {
+        "no cells to hold the states".to_string()
+    } else {
+        let names: Vec<&str> = ir.states.iter().map(|s| s.name.as_str()).collect();
+        let (dt, h) = (ir.time.dt, ir.numerics.cell_dt);
+        let how = if h == dt {
+            "every step".to_string()
+        } else if h < dt {
+            format!("{} steps per mechanics step", (dt / h).round())
+        } else {
+            format!("once every {} steps", (h / dt).round())
+        };
+        let exchanges: usize = ir.states.iter().map(|s| s.exchanges.len()).sum();
+        format!(
+            "{} ({}), {} at cell_dt = {} ({how}){}",
+            crate::text::plural(ir.states.len(), "state"),
+            names.join(", "),
+            ir.numerics.cell_method.word(),
+            crate::text::short(h),
+            if exchanges > 0 {
+                format!(
+                    ", {} with the grid",
+                    crate::text::plural(exchanges, "exchange")
+                )
+            } else {
+                String::new()
+            }
+        )
+    };
+    effects.say("cell dynamics", on, why);
+    on
 }
 
 /// The mechanics' optional terms; returns (division, growth).

@@ -2,7 +2,9 @@
 //! declares (cell types, species, kinetic coefficients here; params and cell attributes with
 //! their values), each checked against the built-in names and the others.
 
-use super::names::{DEFAULT_CELL_ATTRS, DEFAULT_CELL_TYPE, FUNCTIONS, RESERVED};
+use super::names::{
+    BUILTIN_CELL_ATTRS, DEFAULT_CELL_ATTRS, DEFAULT_CELL_TYPE, FUNCTIONS, RESERVED,
+};
 use super::state::{Checker, NameKind, err, suggest};
 use crate::lang::ast::{self, Ident, ItemKind, Span};
 use crate::lang::parse;
@@ -97,7 +99,7 @@ impl Checker<'_> {
                 err("pm::duplicate-name", format!("`{}` is declared twice", id.name))
                     .at(id.span, "declared again here")
                     .also(first, "first declared here")
-                    .help("every param, species, kinetic coefficient, cell type and cell attribute needs its own name"),
+                    .help("each param, species, coefficient, cell type, attribute and state needs its own name"),
             );
             return false;
         }
@@ -132,7 +134,7 @@ impl Checker<'_> {
         implicit_type
     }
 
-    /// Declares the species and the kinetic coefficients.
+    /// Declares the species, the kinetic coefficients and the cell states.
     pub(super) fn declare_species_and_kinetics(&mut self, m: &ast::Model) {
         for item in &m.items {
             match &item.kind {
@@ -146,6 +148,26 @@ impl Checker<'_> {
                     let i = self.kinetic_names.len();
                     if self.declare(name, NameKind::Kinetic(i)) {
                         self.kinetic_names.push(name.name.clone());
+                    }
+                }
+                ItemKind::State { name, .. } => {
+                    if BUILTIN_CELL_ATTRS.contains(&name.name.as_str()) {
+                        self.report(
+                            err(
+                                "pm::reserved-name",
+                                format!(
+                                    "`{}` is an attribute every cell has and cannot be a state",
+                                    name.name
+                                ),
+                            )
+                            .at(name.span, "a built-in cell attribute")
+                            .help("choose another name"),
+                        );
+                        continue;
+                    }
+                    let i = self.state_names.len();
+                    if self.declare(name, NameKind::State(i)) {
+                        self.state_names.push(name.name.clone());
                     }
                 }
                 _ => {}

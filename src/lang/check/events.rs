@@ -109,6 +109,32 @@ impl Checker<'_> {
                             value: v,
                         });
                     }
+                    ast::Action::SetState { state, value, .. } => {
+                        let Some(i) = self.state_names.iter().position(|n| *n == state.name) else {
+                            let refs: Vec<&str> =
+                                self.state_names.iter().map(String::as_str).collect();
+                            let d = err(
+                                "pm::unknown-name",
+                                format!(
+                                    "`set cell.{}` needs a state, and `{}` is not one",
+                                    state.name, state.name
+                                ),
+                            )
+                            .at(state.span, "not a state")
+                            .help_opt(
+                                suggest(&state.name, &refs, "the states are").or(Some(
+                                    "declare it with `state NAME { ... }`; attributes drawn at birth cannot be set".into(),
+                                )),
+                            );
+                            self.report(d);
+                            continue;
+                        };
+                        let v = self.scalar(value, Scope::Cell);
+                        acts.push(Action::SetState {
+                            state: i as u32,
+                            value: v,
+                        });
+                    }
                 }
             }
             if let (None, Some(trigger)) = (duplicate, trigger) {

@@ -26,6 +26,7 @@ mod rules;
 mod settings;
 mod species;
 mod state;
+mod states;
 mod time_domain;
 mod tissue;
 
@@ -189,6 +190,7 @@ impl Checker<'_> {
         // Kinetic coefficients first: a uniform one is a number wherever it is used.
         let kinetics = self.kinetics(m);
         let species = self.species_blocks(m);
+        let (states, cell_jacobian) = self.states(m);
 
         let cell_rules = self.cell_rules(find(&|k| matches!(k, ItemKind::Rules(_))));
         let pair_rules = self.pair_rules(find(&|k| matches!(k, ItemKind::Contact(_))));
@@ -207,6 +209,8 @@ impl Checker<'_> {
             cell_attrs,
             kinetics,
             species,
+            states,
+            cell_jacobian,
             cell_rules,
             pair_rules,
             mechanics,

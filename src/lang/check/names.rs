@@ -63,6 +63,7 @@ impl Checker<'_> {
             Some(NameKind::CellType(i)) => Val::T(self.arena.constant(i as f64)),
             Some(NameKind::Species(i)) => self.species_value(id, i, scope),
             Some(NameKind::Kinetic(i)) => self.kinetic_value(id, i, scope),
+            Some(NameKind::State(i)) => self.state_value(id, i, scope),
             Some(NameKind::CellAttr(_)) => {
                 self.report(
                     err("pm::unknown-name", format!("`{n}` is a cell attribute"))
@@ -243,6 +244,54 @@ impl Checker<'_> {
         }
     }
 
+    /// A cell state alone: the cell's own value in the cell rule scope (rules, rates,
+    /// exchanges, removal conditions); elsewhere it needs its cell.
+    fn state_value(&mut self, id: &Ident, i: usize, scope: Scope) -> Val {
+        let n = id.name.as_str();
+        match scope {
+            Scope::Cell => self.state_input(CellRef::This, i, id.span),
+            Scope::Pair => self.scope_error(
+                id.span,
+                &format!("the state `{n}`"),
+                scope,
+                &format!("write `a.{n}` or `b.{n}`"),
+            ),
+            Scope::Node | Scope::Initial | Scope::CellAttrs => self.scope_error(
+                id.span,
+                &format!("the state `{n}` alone"),
+                scope,
+                &format!("write `cell.{n}`, the value of the cell there"),
+            ),
+            _ => self.scope_error(
+                id.span,
+                &format!("the state `{n}`"),
+                scope,
+                "states are values of each cell: read them in cell rules, reactions and contact rules",
+            ),
+        }
+    }
+
+    /// The input of state `i` of cell `who`, unless states have no value where it is read
+    /// (a state's own initial value).
+    pub(super) fn state_input(&mut self, who: CellRef, i: usize, span: Span) -> Val {
+        if self.no_states {
+            let n = self.state_names[i].clone();
+            self.report(
+                err(
+                    "pm::wrong-scope",
+                    format!("the state `{n}` has no value yet in a state's initial value"),
+                )
+                .at(span, "not available here")
+                .help("an initial value may read the cell's attributes, position and area, and params"),
+            );
+            return Val::Err;
+        }
+        Val::F(
+            self.arena
+                .input(Input::Cell(who, CellAttr::State(i as u32))),
+        )
+    }
+
     /// A name the model does not declare: already reported, a cell attribute without its
     /// cell, or unknown (with the closest declared name).
     fn undeclared_name(&mut self, id: &Ident, scope: Scope) -> Val {
@@ -269,6 +318,7 @@ impl Checker<'_> {
                     Some(NameKind::Kinetic(_)) => "kinetic coefficient ",
                     Some(NameKind::Param(_)) => "param ",
                     Some(NameKind::CellType(_)) => "cell type ",
+                    Some(NameKind::State(_)) => "state ",
                     _ => "",
                 };
                 Some(format!("did you mean the {what}`{c}`?"))
@@ -305,6 +355,8 @@ impl Checker<'_> {
             _ => {
                 if let Some(i) = self.cell_attr_names.iter().position(|n| n == f) {
                     Val::F(self.arena.input(Input::Cell(who, CellAttr::Attr(i as u32))))
+                } else if let Some(i) = self.state_names.iter().position(|n| n == f) {
+                    self.state_input(who, i, field.span)
                 } else if who != CellRef::This && self.species_names.iter().any(|n| n == f) {
                     let i = self.species_names.iter().position(|n| n == f).unwrap();
                     Val::F(
@@ -323,6 +375,7 @@ impl Checker<'_> {
                 } else {
                     let mut cands: Vec<&str> = BUILTIN_CELL_ATTRS.to_vec();
                     cands.extend(self.cell_attr_names.iter().map(String::as_str));
+                    cands.extend(self.state_names.iter().map(String::as_str));
                     let owner = match who {
                         CellRef::This => "cell",
                         CellRef::A => "a",

@@ -7,8 +7,10 @@ use std::collections::HashMap;
 
 impl Checker<'_> {
     pub(super) fn output(&mut self, item: Option<&ast::Item>) -> Output {
+        let mut default_cells: Vec<String> = vec!["area".into(), "type".into()];
+        default_cells.extend(self.state_names.iter().cloned());
         let mut out = Output {
-            cells: vec!["area".into(), "type".into()],
+            cells: default_cells,
             grid: self.species_names.clone(),
         };
         let Some(ast::Item {
@@ -35,6 +37,7 @@ impl Checker<'_> {
         cell_fields.extend(self.cell_attr_names.iter().cloned());
         cell_fields.extend(self.species_names.iter().cloned());
         cell_fields.extend(self.kinetic_names.iter().cloned());
+        cell_fields.extend(self.state_names.iter().cloned());
         let mut grid_fields: Vec<String> = self.species_names.clone();
         grid_fields.extend(self.kinetic_names.iter().cloned());
         grid_fields.extend(

@@ -236,6 +236,8 @@ impl Checker<'_> {
                 "substep",
                 "velocity_outside",
                 "idw_radius",
+                "cell_method",
+                "cell_dt",
             ],
             "numerics",
         );
@@ -288,7 +290,13 @@ impl Checker<'_> {
         let t = time?;
         let dt = t.dt;
         let chemistry_dt = match s.get("chemistry_dt") {
-            Some(set) => self.chemistry_dt(set, t)?,
+            Some(set) => self.step_interval(set, t, &CHEMISTRY_DT)?,
+            None => dt,
+        };
+        let cell_method =
+            self.enum_setting(s.get("cell_method"), CellMethod::CHOICES, CellMethod::Euler);
+        let cell_dt = match s.get("cell_dt") {
+            Some(set) => self.step_interval(set, t, &CELL_DT)?,
             None => dt,
         };
         Some(Numerics {
@@ -300,25 +308,28 @@ impl Checker<'_> {
             substep,
             velocity_outside,
             idw_radius,
+            cell_method,
+            cell_dt,
         })
     }
 
-    /// `chemistry_dt`: a whole multiple or fraction of the mechanics' dt, within the
-    /// sub-steps a step may take, and dividing the steps between frames.
-    fn chemistry_dt(&mut self, set: &Setting, t: &Time) -> Option<f64> {
+    /// `chemistry_dt` or `cell_dt`: a whole multiple or fraction of the mechanics' dt,
+    /// within the sub-steps a step may take, and dividing the steps between frames.
+    fn step_interval(&mut self, set: &Setting, t: &Time, w: &Interval) -> Option<f64> {
+        let (key, subject, steps) = (w.key, w.subject, w.steps);
         let dt = t.dt;
         let v = self.const_setting(Some(&set));
-        let c = self.positive(v, "`chemistry_dt`", "e.g. `chemistry_dt = 1e-3`")?;
+        let c = self.positive(v, &format!("`{key}`"), w.example)?;
         let ratio = if c >= dt { c / dt } else { dt / c };
         if (ratio - ratio.round()).abs() > 1e-9 * ratio {
             self.report(
                 err(
                     "pm::out-of-range",
-                    format!("chemistry_dt = {c} is neither a whole multiple nor a whole fraction of dt = {dt}"),
+                    format!("{key} = {c} is neither a whole multiple nor a whole fraction of dt = {dt}"),
                 )
                 .at(set.value.span, "here")
                 .help(format!(
-                    "the chemistry steps N times per mechanics step or once every N steps: e.g. `chemistry_dt = {}` or `{}`",
+                    "{subject} steps N times per mechanics step or once every N steps: e.g. `{key} = {}` or `{}`",
                     dt * ratio.round().max(1.0),
                     dt / ratio.round().max(1.0)
                 )),
@@ -332,36 +343,37 @@ impl Checker<'_> {
                 err(
                     "pm::out-of-range",
                     format!(
-                        "chemistry_dt = {} would take {} chemistry steps per mechanics step, more than the {max} allowed",
+                        "{key} = {} would take {} {steps} per mechanics step, more than the {max} allowed",
                         short(c),
                         short(n)
                     ),
                 )
                 .at(set.value.span, "here")
                 .help(format!(
-                    "make the mechanics' dt smaller instead, or use a chemistry_dt of at least {}",
+                    "make the mechanics' dt smaller instead, or use a {key} of at least {}",
                     short(dt / max)
                 )),
             );
             return None;
         }
-        // Frames must show the chemistry at their own time, not at its last step
-        // before: the chemistry's interval must divide the frames'.
+        // Frames must show the chemistry (or the cells) at their own time, not at its last
+        // step before: the interval must divide the frames'.
         if c > dt && (n > t.every as f64 || t.every % n as u64 != 0) {
             self.report(
                 err(
                     "pm::conflict",
                     format!(
-                        "chemistry_dt = {} (once every {} steps) does not divide the time between frames, {} steps of dt = {}: frames would show the chemistry of an earlier time",
+                        "{key} = {} (once every {} steps) does not divide the time between frames, {} steps of dt = {}: frames would show {} of an earlier time",
                         short(c),
                         short(n),
                         t.every,
-                        short(dt)
+                        short(dt),
+                        w.shown
                     ),
                 )
                 .at(set.value.span, "here")
                 .help(format!(
-                    "use a chemistry_dt whose number of steps divides {}, e.g. `chemistry_dt = {}`",
+                    "use a {key} whose number of steps divides {}, e.g. `{key} = {}`",
                     t.every,
                     short(dt * crate::ir::model::largest_divisor_at_most(t.every, n as u64) as f64)
                 )),
@@ -371,3 +383,31 @@ impl Checker<'_> {
         Some(c)
     }
 }
+
+/// The words of a step interval's messages.
+struct Interval {
+    key: &'static str,
+    /// What steps: "the chemistry".
+    subject: &'static str,
+    /// Its steps, counted: "chemistry steps".
+    steps: &'static str,
+    /// What a frame would show late: "the chemistry".
+    shown: &'static str,
+    example: &'static str,
+}
+
+const CHEMISTRY_DT: Interval = Interval {
+    key: "chemistry_dt",
+    subject: "the chemistry",
+    steps: "chemistry steps",
+    shown: "the chemistry",
+    example: "e.g. `chemistry_dt = 1e-3`",
+};
+
+const CELL_DT: Interval = Interval {
+    key: "cell_dt",
+    subject: "the cell states",
+    steps: "cell steps",
+    shown: "the cell states",
+    example: "e.g. `cell_dt = 1e-3`",
+};

@@ -74,6 +74,7 @@ pub(super) enum NameKind {
     Kinetic(usize),
     CellType(usize),
     CellAttr(usize),
+    State(usize),
 }
 
 /// One model's check: the names declared so far, the arena the expressions are lowered
@@ -106,6 +107,9 @@ pub(super) struct Checker<'a> {
     pub(super) kinetic_expr: Vec<Option<Handle>>,
     pub(super) cell_types: Vec<String>,
     pub(super) cell_attr_names: Vec<String>,
+    pub(super) state_names: Vec<String>,
+    /// While lowering a state's initial value: states have no value yet.
+    pub(super) no_states: bool,
     /// How many lowered subexpressions have folded to a constant that is not finite: a value
     /// built from one that is already counted is not reported again.
     pub(super) nonfinite: usize,
@@ -161,6 +165,8 @@ impl<'a> Checker<'a> {
             kinetic_expr: Vec::new(),
             cell_types: Vec::new(),
             cell_attr_names: Vec::new(),
+            state_names: Vec::new(),
+            no_states: false,
             nonfinite: 0,
             dead: 0,
         }

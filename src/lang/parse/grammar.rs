@@ -16,6 +16,7 @@ pub const BLOCK_KEYWORDS: &[&str] = &[
     "cells",
     "kinetic",
     "species",
+    "state",
     "rules",
     "contact",
     "mechanics",

@@ -162,6 +162,11 @@ pub(super) fn item(pair: Pair<Rule>) -> Item {
             let items = inner.map(species_item).collect();
             ItemKind::Species { name, items }
         }
+        Rule::state_decl => {
+            let name = ident(inner.next().unwrap());
+            let items = inner.map(state_item).collect();
+            ItemKind::State { name, items }
+        }
         Rule::rules_block => ItemKind::Rules(inner.map(setting).collect()),
         Rule::contact_block => ItemKind::Contact(inner.map(setting).collect()),
         Rule::mechanics_block => ItemKind::Mechanics(inner.map(setting).collect()),
@@ -222,7 +227,24 @@ fn species_item(p: Pair<Rule>) -> SpeciesItem {
     }
 }
 
-/// An event's action: `remove cells [where ...]` or `set name = value`.
+/// A state's setting or exchange.
+fn state_item(p: Pair<Rule>) -> StateItem {
+    let span = span_of(&p);
+    match p.as_rule() {
+        Rule::exchange_item => {
+            let mut i = p.into_inner();
+            StateItem::Exchange {
+                species: ident(i.next().unwrap()),
+                flux: expr(i.next().unwrap()),
+                span,
+            }
+        }
+        _ => StateItem::Setting(attr_def(p)),
+    }
+}
+
+/// An event's action: `remove cells [where ...]`, `set name = value` or
+/// `set cell.name = value`.
 fn action(p: Pair<Rule>) -> Action {
     let span = span_of(&p);
     match p.as_rule() {
@@ -232,10 +254,20 @@ fn action(p: Pair<Rule>) -> Action {
         },
         _ => {
             let mut i = p.into_inner();
-            Action::Set {
-                param: ident(i.next().unwrap()),
-                value: expr(i.next().unwrap()),
-                span,
+            let target = i.next().unwrap();
+            let value = expr(i.next().unwrap());
+            if target.as_rule() == Rule::cell_target {
+                Action::SetState {
+                    state: ident(first(target)),
+                    value,
+                    span,
+                }
+            } else {
+                Action::Set {
+                    param: ident(target),
+                    value,
+                    span,
+                }
             }
         }
     }

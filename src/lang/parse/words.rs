@@ -122,6 +122,7 @@ pub(super) fn describe(rule: Rule) -> Option<Word> {
         | Rule::cells_block
         | Rule::kinetic_decl
         | Rule::species_decl
+        | Rule::state_decl
         | Rule::rules_block
         | Rule::contact_block
         | Rule::mechanics_block
@@ -155,6 +156,9 @@ pub(super) fn describe(rule: Rule) -> Option<Word> {
         Rule::attr_def | Rule::sampled | Rule::assigned => Kind(EQ_OR_TILDE),
         Rule::region_body | Rule::block => token("{"),
         Rule::diffusivity_item | Rule::boundary_item => Kind(A_SPECIES_SETTING),
+        Rule::exchange_item => {
+            Kind("a state setting (`initial`, `rate`, `division` or `exchange SPECIES = ...`)")
+        }
         Rule::tissue_load | Rule::tissue_none | Rule::tissue_gen => {
             Kind("a tissue (`load \"file.off\"`, `circle(...)`, `hexagonal(...)` or `none`)")
         }
