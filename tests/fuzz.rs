@@ -436,7 +436,7 @@ fn fuzz_case(i: u64, examples: &[String]) -> Vec<u8> {
 /// summary over the starting cells; the rendered diagnostics. Whether the model is valid,
 /// or what went wrong.
 fn check_everything(bytes: Vec<u8>) -> Result<bool, String> {
-    let path = model_dir().join("fuzz.pm");
+    let path = root().join("models/fuzz.pm");
     let (src, checked) = polymorph::lang::check::check_bytes(bytes, &path, &Options::default());
     for d in checked.diagnostics.iter().filter(|d| d.is_error()) {
         let Some(label) = d.primary.as_ref() else {

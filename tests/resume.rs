@@ -373,7 +373,10 @@ fn a_checkpoint_that_is_not_a_regular_file_is_refused_at_once() {
     let path = d.join("checkpoint.bin");
     // A FIFO would block the read for ever.
     std::fs::remove_file(&path).unwrap();
-    let made = Command::new("mkfifo").arg(&path).status().unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(&path)
+        .status()
+        .unwrap();
     assert!(made.success());
     assert_refused(&resume(&d), "is not a regular file");
     // A link to a device that never ends.

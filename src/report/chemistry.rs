@@ -320,6 +320,14 @@ fn numerics_words(ir: &ModelIr) -> String {
             _ => {}
         }
     }
+    if !ir.states.is_empty() {
+        let _ = write!(
+            words,
+            ", cell_method = {}, cell_dt = {}",
+            n.cell_method.word(),
+            n.cell_dt
+        );
+    }
     words
 }
 

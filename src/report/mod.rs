@@ -1,6 +1,6 @@
 //! What `polymorph check` tells a modeller: the model at a glance (`summary`), the
 //! stability numbers of the chemistry (`chemistry`) and of the mechanics (`mechanics`) with
-//! their verdicts, what the run will need in memory (`memory`), all evaluated over the cells
+//! their verdicts, the cell states' stiffness (`states`), what the run will need in memory (`memory`), all evaluated over the cells
 //! the run starts from (`start`).
 
 mod chemistry;
@@ -8,6 +8,7 @@ mod mechanics;
 mod memory;
 mod notes;
 mod start;
+mod states;
 mod summary;
 
 pub use chemistry::{

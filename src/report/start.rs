@@ -181,6 +181,14 @@ impl StartingCells {
                     .unwrap_or_else(|| ir.kinetics[k as usize].outside),
                 CellAttr::Species(_) => c,
                 CellAttr::GradX(_) | CellAttr::GradY(_) => 0.0,
+                // A state at its initial value: a draw's mean, an expression of the cell.
+                CellAttr::State(k) => match &ir.states[k as usize].initial {
+                    CellValue::Sampled(d) => d.mean(),
+                    CellValue::Expr(h) => {
+                        let env = |i: Input| self.input(ir, cell, p, ty, c, i);
+                        interp::eval(&ir.arena, *h, &env).f64()
+                    }
+                },
             },
             Input::Param(k) => ir.params[k as usize].value,
             Input::CellCount => self.cells.len() as f64,

@@ -92,6 +92,7 @@ pub fn summary_over(
     if !matches!(ir.tissue, Tissue::None) {
         stable &= write_mechanics(&mut o, ir, start);
     }
+    stable &= super::states::write_cell_dynamics(&mut o, ir);
     write_memory(&mut o, ir);
     (o, stable)
 }

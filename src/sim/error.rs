@@ -184,6 +184,20 @@ pub enum Failure {
         birth_id: u64,
         defect: crate::io::off::PolygonDefect,
     },
+    /// A cell state after the cells' step (`initial`: its value at the start).
+    State {
+        state: String,
+        cell: usize,
+        birth_id: u64,
+        initial: bool,
+        value: f64,
+    },
+    /// The stiff integrator's matrix of a cell is singular.
+    Singular {
+        cell: usize,
+        birth_id: u64,
+        cell_dt: f64,
+    },
     /// A grid stage that failed.
     Stage { stage: Stage, error: StageError },
 }
@@ -223,12 +237,13 @@ impl Failure {
             | Failure::Initial { value, .. }
             | Failure::Boundary { value, .. }
             | Failure::Rule { value, .. }
-            | Failure::Vertex { value, .. } => Some(value),
+            | Failure::Vertex { value, .. }
+            | Failure::State { value, .. } => Some(value),
             Failure::Edge { length, .. } => Some(length),
             Failure::Outside { value, .. } => Some(value),
             Failure::Jump { distance, .. } => Some(distance),
             Failure::Collapse { after, .. } => Some(after),
-            Failure::Shape { .. } | Failure::Stage { .. } => None,
+            Failure::Shape { .. } | Failure::Stage { .. } | Failure::Singular { .. } => None,
         }
     }
 
@@ -250,6 +265,23 @@ impl Failure {
             | Failure::Jump { .. }
             | Failure::Collapse { .. }
             | Failure::Shape { .. } => Ok(()),
+            Failure::State {
+                state,
+                initial: false,
+                ..
+            } => write!(f, "the state `{state}`"),
+            Failure::State {
+                state,
+                initial: true,
+                ..
+            } => {
+                write!(f, "the initial value of the state `{state}`")
+            }
+            Failure::Singular { cell_dt, .. } => write!(
+                f,
+                "the stiff integrator's matrix I / (h gamma) - J is singular (cell_dt = {});",
+                readable(*cell_dt)
+            ),
             Failure::Stage { stage, error } => write!(f, "{} failed: {error};", stage.name()),
         }
     }
@@ -284,6 +316,9 @@ impl Failure {
             | Failure::Jump { .. }
             | Failure::Collapse { .. }
             | Failure::Shape { .. } => Ok(()),
+            Failure::State { cell, birth_id, .. } | Failure::Singular { cell, birth_id, .. } => {
+                write!(f, "in cell {cell} (birth id {birth_id})")
+            }
             Failure::Stage { .. } => Ok(()),
         }
     }
