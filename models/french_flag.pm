@@ -8,7 +8,7 @@ param low = 0.02               // ... white above this, red below
 time   { dt = 1e-4; end = T; frames = 30 }
 domain { x = -6 .. 6; y = -3 .. 3; dx = 0.1 }
 tissue { hexagonal(rows: 6, cols: 12, size: 0.5) }
-cell types { blue, white, red }
+cell types { blue: "#0055a4", white: "#ffffff", red: "#ef4135" }   // the flag's own colours
 cells {
   growth_rate ~ constant(0)    // a fixed sheet: no growth, no division
   max_area    ~ constant(100)

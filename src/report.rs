@@ -339,7 +339,7 @@ fn write_setup(o: &mut String, ir: &ModelIr, display_path: &str) {
         ),
     };
     let _ = writeln!(o, "tissue     {tissue}");
-    let _ = writeln!(o, "cell types {}", ir.cell_types.join(", "));
+    let _ = writeln!(o, "cell types {}", ir.cell_type_labels().join(", "));
     let attrs: Vec<String> = ir
         .cell_attrs
         .iter()

@@ -1,5 +1,5 @@
-//! How numbers and counts are written in messages and reports: one definition for the
-//! checker, the stability numbers and the reports.
+//! How numbers, counts and colours are written in messages and reports: one definition for
+//! the checker, the stability numbers, the reports and the pictures.
 
 /// A number as a person would write it: the fewest significant digits that give it back to
 /// within rounding noise (a relative 1e-12), so that 1000.2500000000001 shows as 1000.25 and
@@ -66,4 +66,26 @@ pub fn plural(n: impl std::fmt::Display, noun: &str) -> String {
     } else {
         format!("{text} {noun}s")
     }
+}
+
+/// A colour written `#rrggbb` or `#rgb` (hex digits, either case).
+pub fn parse_colour(text: &str) -> Option<[u8; 3]> {
+    let hex = text.strip_prefix('#')?;
+    if !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    let digit = |i: usize| u8::from_str_radix(&hex[i..i + 1], 16).ok();
+    match hex.len() {
+        6 => {
+            let byte = |i: usize| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).ok();
+            Some([byte(0)?, byte(1)?, byte(2)?])
+        }
+        3 => Some([digit(0)? * 17, digit(1)? * 17, digit(2)? * 17]),
+        _ => None,
+    }
+}
+
+/// A colour as `#rrggbb`, lower case: what [`parse_colour`] reads.
+pub fn colour_hex(c: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }

@@ -162,7 +162,7 @@ fn dump_setup(o: &mut String, ir: &ModelIr) {
         }
     };
     let _ = writeln!(o, "tissue {tissue}");
-    let _ = writeln!(o, "cell types {}", ir.cell_types.join(", "));
+    let _ = writeln!(o, "cell types {}", ir.cell_type_labels().join(", "));
     for a in &ir.cell_attrs {
         let _ = writeln!(o, "cell attr {} ~ {}", a.name, cell_value(ir, &a.init));
     }

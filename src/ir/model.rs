@@ -520,6 +520,9 @@ pub struct ModelIr {
     pub domain: Domain,
     pub tissue: Tissue,
     pub cell_types: Vec<String>,
+    /// The colour pictures draw each cell type in, as the model names it (`cell types {
+    /// blue: "#1f77b4" }`); `None`: the renderer's colour-blind-safe palette.
+    pub cell_type_colours: Vec<Option<[u8; 3]>>,
     /// `growth_rate` and `max_area` first, then the model's own attributes.
     pub cell_attrs: Vec<CellAttrDef>,
     pub kinetics: Vec<Coefficient>,
@@ -534,6 +537,21 @@ pub struct ModelIr {
 }
 
 impl ModelIr {
+    /// The cell types as reports list them: each name, with its colour when the model names
+    /// one (`blue (#1f77b4)`).
+    pub fn cell_type_labels(&self) -> Vec<String> {
+        self.cell_types
+            .iter()
+            .enumerate()
+            .map(
+                |(i, name)| match self.cell_type_colours.get(i).copied().flatten() {
+                    Some(c) => format!("{name} ({})", crate::text::colour_hex(c)),
+                    None => name.clone(),
+                },
+            )
+            .collect()
+    }
+
     /// Cutoff radius of the exterior IDW velocity interpolation: the model's, or 4 sqrt(mean
     /// Amax) (physics.md §5), with Amax = pi when the division area is not drawn.
     pub fn idw_radius(&self) -> f64 {

@@ -182,6 +182,14 @@ pub enum Action {
     },
 }
 
+/// One name in `cell types { ... }`, with the colour pictures draw it in (`blue: "#1f77b4"`):
+/// the text between the quotes and its span.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellTypeDecl {
+    pub name: Ident,
+    pub colour: Option<(String, Span)>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum ItemKind {
     Param {
@@ -194,7 +202,7 @@ pub enum ItemKind {
         settings: Vec<Setting>,
     },
     Tissue(Option<TissueSource>),
-    CellTypes(Vec<Ident>),
+    CellTypes(Vec<CellTypeDecl>),
     Cells(Vec<AttrDef>),
     Kinetic {
         name: Ident,

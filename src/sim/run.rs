@@ -125,6 +125,8 @@ pub fn manifest(engine: &Engine, request: &Request, status: &str, wall: f64) -> 
         "params": params,
         "params_now": params_now,
         "cell_types": ir.cell_types,
+        "cell_type_colours": ir.cell_type_colours.iter()
+            .map(|c| c.map(crate::text::colour_hex)).collect::<Vec<_>>(),
         "plan": engine.plan.effects,
         "counters": engine.counters,
         "step": engine.step,

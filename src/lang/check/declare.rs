@@ -111,10 +111,12 @@ impl Checker<'_> {
         if let Some(item) = item
             && let ItemKind::CellTypes(ids) = &item.kind
         {
-            for id in ids {
+            for d in ids {
                 let i = self.cell_types.len();
-                if self.declare(id, NameKind::CellType(i)) {
-                    self.cell_types.push(id.name.clone());
+                if self.declare(&d.name, NameKind::CellType(i)) {
+                    self.cell_types.push(d.name.name.clone());
+                    let colour = d.colour.as_ref().and_then(|c| self.colour(c));
+                    self.cell_type_colours.push(colour);
                 }
             }
             if ids.is_empty() {
@@ -128,8 +130,22 @@ impl Checker<'_> {
         let implicit_type = self.cell_types.is_empty();
         if implicit_type {
             self.cell_types.push(DEFAULT_CELL_TYPE.into());
+            self.cell_type_colours.push(None);
         }
         implicit_type
+    }
+
+    /// A cell type's colour, `"#rrggbb"` or `"#rgb"`.
+    fn colour(&mut self, (text, span): &(String, Span)) -> Option<[u8; 3]> {
+        let c = crate::text::parse_colour(text);
+        if c.is_none() {
+            self.report(
+                err("pm::bad-value", format!("\"{text}\" is not a colour"))
+                    .at(*span, "expected \"#rrggbb\"")
+                    .help("write a colour as a hex RGB triple, e.g. `blue: \"#1f77b4\"`, or leave it out for the colour-blind-safe palette"),
+            );
+        }
+        c
     }
 
     /// Declares the species and the kinetic coefficients.

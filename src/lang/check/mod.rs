@@ -204,6 +204,7 @@ impl Checker<'_> {
             domain: domain?,
             tissue: tissue?,
             cell_types: self.cell_types.clone(),
+            cell_type_colours: self.cell_type_colours.clone(),
             cell_attrs,
             kinetics,
             species,

@@ -105,6 +105,8 @@ pub(super) struct Checker<'a> {
     /// cell rule reading the coefficient evaluates in place (no step's lag behind the cell).
     pub(super) kinetic_expr: Vec<Option<Handle>>,
     pub(super) cell_types: Vec<String>,
+    /// The colour each cell type names for pictures (`None`: the palette's).
+    pub(super) cell_type_colours: Vec<Option<[u8; 3]>>,
     pub(super) cell_attr_names: Vec<String>,
     /// How many lowered subexpressions have folded to a constant that is not finite: a value
     /// built from one that is already counted is not reported again.
@@ -160,6 +162,7 @@ impl<'a> Checker<'a> {
             kinetic_uniform: Vec::new(),
             kinetic_expr: Vec::new(),
             cell_types: Vec::new(),
+            cell_type_colours: Vec::new(),
             cell_attr_names: Vec::new(),
             nonfinite: 0,
             dead: 0,

@@ -84,6 +84,17 @@ pub(super) fn ident(pair: Pair<Rule>) -> Ident {
     }
 }
 
+/// `name` or `name: "#rrggbb"` in `cell types`.
+fn cell_type_decl(pair: Pair<Rule>) -> CellTypeDecl {
+    let mut inner = pair.into_inner();
+    let name = ident(inner.next().expect("grammar guarantees a name"));
+    let colour = inner.next().map(|c| {
+        let text = c.as_str();
+        (text[1..text.len() - 1].to_string(), span_of(&c))
+    });
+    CellTypeDecl { name, colour }
+}
+
 /// The span of the leading keyword of an item: its first word.
 fn head_span(pair: &Pair<Rule>) -> Span {
     let s = span_of(pair);
@@ -148,7 +159,7 @@ pub(super) fn item(pair: Pair<Rule>) -> Item {
                 }
             }
         })),
-        Rule::types_block => ItemKind::CellTypes(inner.map(ident).collect()),
+        Rule::types_block => ItemKind::CellTypes(inner.map(cell_type_decl).collect()),
         Rule::cells_block => ItemKind::Cells(inner.map(attr_def).collect()),
         Rule::kinetic_decl => {
             let name = ident(inner.next().unwrap());

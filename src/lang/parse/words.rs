@@ -151,6 +151,7 @@ pub(super) fn describe(rule: Rule) -> Option<Word> {
         Rule::member => return None,
         Rule::ident => Kind(A_NAME),
         Rule::string => Kind("a quoted file name"),
+        Rule::type_colour => Kind("a quoted colour (`\"#1f77b4\"`)"),
         Rule::setting | Rule::range_setting | Rule::list_setting => Kind(A_SETTING),
         Rule::attr_def | Rule::sampled | Rule::assigned => Kind(EQ_OR_TILDE),
         Rule::region_body | Rule::block => token("{"),
