@@ -3,8 +3,9 @@
 
 use polymorph::io::cells::write_tissue_vtp;
 use polymorph::io::render::{
-    CellStyle, ColourMap, FieldKind, RenderError, RenderOptions, frame_layout, render_folder,
-    type_colour,
+    CellStyle, ColourMap, DARK_HALO, FieldKind, LIGHT_HALO, MovieFormat, RenderError,
+    RenderOptions, Zoom, contrast, frame_layout, halo_for, render_first_and_last, render_folder,
+    render_movie, title, type_colour,
 };
 use polymorph::io::vtk::{CellField, FieldData, GridField, GridMesh, write_pvd, write_vts};
 use polymorph::io::vtk_read::{read_vtp, read_vts};
@@ -229,7 +230,11 @@ fn folder_renders_one_picture_per_frame_with_field_and_cell_types() {
 
     for (k, p) in paths.iter().enumerate() {
         let img = Image::read(p);
-        assert_eq!((img.w, img.h), (1200, 1000));
+        // The picture is cut to the plot (the synthetic domain is 10 x 8, the panel holds a
+        // colour bar and a legend): the width is the largest allowed.
+        assert_eq!((img.w, img.h), (lay.width, lay.height));
+        assert_eq!(img.w, 1200);
+        assert!(img.h <= 1000, "{}", img.h);
         let hot = lay.to_pixel(HOT.0, HOT.1);
         // The hot spot lies up and to the right, whatever the layout says.
         assert!(hot.0 > 600 && hot.1 < 500, "hot spot at pixel {hot:?}");
@@ -350,7 +355,7 @@ fn cells_coloured_by_a_field_span_the_plasma_map() {
     let cells = read_vtp(&dir.0.join("cells_000001.vtp")).unwrap();
     let lay = frame_layout(Some(&cells), None, &opts).unwrap();
     let img = Image::read(&paths[1]);
-    assert_eq!((img.w, img.h), (1200, 1000));
+    assert_eq!((img.w, img.h), (lay.width, lay.height));
     let t = tissue();
     let n = t.cell_count();
     for p in 0..n {
@@ -639,4 +644,527 @@ fn write_samples_for_looking_at() {
     std::fs::create_dir_all(&dir).unwrap();
     run_folder(&dir, true, true);
     render_folder(&dir, &RenderOptions::default(), &out.join("run_png")).unwrap();
+}
+
+/// A run folder of a wide domain, 10 x 2 (x -5 .. 5, y -1 .. 1), one frame: the field rises
+/// from west to east (0 to 1), and a small tissue of `cols` x 1 cells sits in the middle.
+fn wide_run_folder(dir: &Path) -> Tissue {
+    let g = GridMesh {
+        nx: 101,
+        ny: 21,
+        x0: -5.0,
+        y0: -1.0,
+        dx: 0.1,
+        dy: 0.1,
+    };
+    let c: Vec<f64> = (0..g.node_count())
+        .map(|k| (g.node_x(k % g.nx) + 5.0) / 10.0)
+        .collect();
+    write_vts(
+        &dir.join("grid_000000.vts"),
+        &g,
+        &[GridField {
+            name: "c",
+            data: FieldData::F64(&c),
+        }],
+    )
+    .unwrap();
+    let mut t = Tissue::hexagonal(1, 3, 0.3, -0.45, -0.15, 0.02, 0.1);
+    t.cell_type = (0..t.cell_count() as u32).collect();
+    let n = t.cell_count();
+    write_tissue_vtp(&dir.join("cells_000000.vtp"), &t, &vec![0; n], &[]).unwrap();
+    write_pvd(&dir.join("grid.pvd"), &[(0.0, "grid_000000.vts")]).unwrap();
+    write_pvd(&dir.join("cells.pvd"), &[(0.0, "cells_000000.vtp")]).unwrap();
+    t
+}
+
+fn is_viridis(c: [u8; 3]) -> bool {
+    (0..256).any(|k| ColourMap::Viridis.entry(k) == c)
+}
+
+fn is_dark(c: [u8; 3]) -> bool {
+    c.iter().all(|&v| v < 110)
+}
+
+#[test]
+fn a_wide_domain_gives_a_wide_picture() {
+    let dir = TempDir::new("wide");
+    wide_run_folder(&dir.0);
+    let opts = RenderOptions::default();
+    let paths = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+    let img = Image::read(&paths[0]);
+    let cells = read_vtp(&dir.0.join("cells_000000.vtp")).unwrap();
+    let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+    let lay = frame_layout(Some(&cells), Some(&grid), &opts).unwrap();
+    assert_eq!((img.w, img.h), (lay.width, lay.height));
+    // The plot keeps the domain's 5:1, and the picture is cut to it: no longer a strip on a
+    // 1200 x 1000 canvas.
+    let aspect = f64::from(lay.w - 1) / f64::from(lay.h - 1);
+    assert!((aspect - 5.0).abs() < 0.05, "plot {} x {}", lay.w, lay.h);
+    assert_eq!(img.w, 1200);
+    assert!(
+        img.h < 400,
+        "a 10 x 2 domain's picture is {} x {}",
+        img.w,
+        img.h
+    );
+    let plot_share = f64::from(lay.w * lay.h) / f64::from(img.w * img.h);
+    assert!(
+        plot_share > 0.4,
+        "the plot fills {plot_share:.2} of the picture"
+    );
+    // The field fills the plot: west cold, east hot (a pixel inside the plot's frame).
+    assert_eq!(img.at(lay.to_pixel(-4.98, 0.9)), VIRIDIS_BOTTOM);
+    assert_eq!(img.at(lay.to_pixel(4.98, -0.9)), VIRIDIS_TOP);
+
+    // A tall domain gives a tall picture: the height is the largest allowed.
+    let tall = TempDir::new("tall");
+    let g = GridMesh {
+        nx: 21,
+        ny: 101,
+        x0: -1.0,
+        y0: -5.0,
+        dx: 0.1,
+        dy: 0.1,
+    };
+    let c = vec![0.5; g.node_count()];
+    write_vts(
+        &tall.0.join("grid_000000.vts"),
+        &g,
+        &[GridField {
+            name: "c",
+            data: FieldData::F64(&c),
+        }],
+    )
+    .unwrap();
+    write_pvd(&tall.0.join("grid.pvd"), &[(0.0, "grid_000000.vts")]).unwrap();
+    let paths = render_folder(&tall.0, &opts, &tall.0.join("png")).unwrap();
+    let img = Image::read(&paths[0]);
+    assert_eq!(img.h, 1000);
+    assert!(
+        img.w < 700,
+        "a 2 x 10 domain's picture is {} x {}",
+        img.w,
+        img.h
+    );
+}
+
+/// The first and last rows of the colour bar right of the plot: the column right of the plot
+/// where a row through the plot's middle first meets a viridis colour, followed up and down.
+fn bar_rows(img: &Image, lay: &polymorph::io::render::FrameLayout) -> (i32, (i32, i32)) {
+    let mid = lay.top + lay.h / 2;
+    let x = (lay.left + lay.w + 2..img.w as i32)
+        .find(|&x| is_viridis(img.at((x, mid))) && is_viridis(img.at((x + 3, mid))))
+        .expect("a colour bar right of the plot")
+        + 3;
+    let mut top = mid;
+    while top > 0 && is_viridis(img.at((x, top - 1))) {
+        top -= 1;
+    }
+    let mut bottom = mid;
+    while bottom + 1 < img.h as i32 && is_viridis(img.at((x, bottom + 1))) {
+        bottom += 1;
+    }
+    (x, (top, bottom))
+}
+
+#[test]
+fn the_colour_bar_is_as_tall_as_the_plot_and_labels_both_ends() {
+    for (tag, wide) in [("bar-wide", true), ("bar-square", false)] {
+        let dir = TempDir::new(tag);
+        if wide {
+            wide_run_folder(&dir.0);
+        } else {
+            run_folder(&dir.0, false, true);
+        }
+        // Ends that no tick falls on.
+        let opts = RenderOptions {
+            field_range: Some((0.0137, 2.87)),
+            ..RenderOptions::default()
+        };
+        let paths = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+        let img = Image::read(&paths[0]);
+        let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+        let cells = wide.then(|| read_vtp(&dir.0.join("cells_000000.vtp")).unwrap());
+        let lay = frame_layout(cells.as_ref(), Some(&grid), &opts).unwrap();
+        let (x, (top, bottom)) = bar_rows(&img, &lay);
+        // Inside the bar's one-pixel frame, which lies on the plot's first and last rows.
+        assert!(
+            (top - (lay.top + 1)).abs() <= 1 && (bottom - (lay.top + lay.h - 2)).abs() <= 1,
+            "{tag}: the bar spans rows {top}..={bottom}, the plot {}..={}",
+            lay.top,
+            lay.top + lay.h - 1
+        );
+        // A label beside each end: dark text pixels right of the bar, level with the end.
+        for (end, y) in [("top", lay.top), ("bottom", lay.top + lay.h - 1)] {
+            let text = (x + 40..(x + 140).min(img.w as i32))
+                .flat_map(|tx| (y - 6..=y + 6).map(move |ty| (tx, ty)))
+                .filter(|&(_, ty)| ty >= 0 && ty < img.h as i32)
+                .filter(|&q| is_dark(img.at(q)))
+                .count();
+            assert!(text > 15, "{tag}: no label at the bar's {end} (row {y})");
+        }
+    }
+}
+
+#[test]
+fn the_title_names_the_model_the_field_and_the_time() {
+    assert_eq!(
+        title(Some("french_flag"), Some("m"), None, 3.0),
+        "french_flag: m, t = 3"
+    );
+    assert_eq!(
+        title(Some("cell_sorting"), None, Some("area"), 4.0),
+        "cell_sorting: cells by area, t = 4"
+    );
+    assert_eq!(title(None, Some("c"), None, 0.5), "c, t = 0.5");
+
+    // The title is drawn above the plot: a long model name reaches further right.
+    let dir = TempDir::new("title");
+    run_folder(&dir.0, true, true);
+    let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+    let cells = read_vtp(&dir.0.join("cells_000000.vtp")).unwrap();
+    let rightmost_text = |name: Option<&str>| -> i32 {
+        let opts = RenderOptions {
+            title: name.map(str::to_string),
+            ..RenderOptions::default()
+        };
+        let out = dir.0.join(format!("png-{}", name.unwrap_or("none")));
+        let paths = render_folder(&dir.0, &opts, &out).unwrap();
+        let img = Image::read(&paths[0]);
+        let lay = frame_layout(Some(&cells), Some(&grid), &opts).unwrap();
+        // Above the plot only: the colour bar's top label is level with the plot's top.
+        (lay.left..lay.left + lay.w)
+            .filter(|&x| (lay.top - 50..lay.top - 12).any(|y| is_dark(img.at((x, y)))))
+            .max()
+            .unwrap_or(lay.left)
+    };
+    let short = rightmost_text(None);
+    let long = rightmost_text(Some("a_model_with_a_long_name"));
+    assert!(
+        long > short + 200,
+        "the title with the model's name ends at column {long}, without at {short}"
+    );
+}
+
+#[test]
+fn zoom_tissue_frames_the_cells_and_a_window_is_shown_as_asked() {
+    let dir = TempDir::new("zoom");
+    let t = wide_run_folder(&dir.0);
+    let cells = read_vtp(&dir.0.join("cells_000000.vtp")).unwrap();
+    let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (&x, &y) in t.x.iter().zip(&t.y) {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let opts = RenderOptions {
+        zoom: Zoom::Tissue,
+        style: CellStyle::Fill,
+        ..RenderOptions::default()
+    };
+    let lay = frame_layout(Some(&cells), Some(&grid), &opts).unwrap();
+    let side = (x1 - x0).max(y1 - y0);
+    // The tissue with a margin of a tenth of its larger side (widened along one axis to the
+    // picture's equal scales).
+    assert!(
+        lay.x0 <= x0 - 0.09 * side && lay.x1 >= x1 + 0.09 * side,
+        "{lay:?}"
+    );
+    assert!(
+        lay.y0 <= y0 - 0.09 * side && lay.y1 >= y1 + 0.09 * side,
+        "{lay:?}"
+    );
+    let tight_x = (lay.x1 - lay.x0) <= (x1 - x0) + 0.21 * side + 1e-9;
+    let tight_y = (lay.y1 - lay.y0) <= (y1 - y0) + 0.21 * side + 1e-9;
+    assert!(
+        tight_x || tight_y,
+        "the zoom does not hug the tissue: {lay:?}"
+    );
+    let paths = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+    let img = Image::read(&paths[0]);
+    for p in 0..t.cell_count() {
+        let (cx, cy) = t.centroid(p);
+        assert_eq!(
+            img.at(lay.to_pixel(cx, cy)),
+            type_colour(p as i64),
+            "cell {p}"
+        );
+    }
+    // The field is drawn under the zoomed plot too.
+    assert!(is_viridis(img.at((lay.left + 2, lay.top + 2))));
+
+    // An explicit window: exactly its x range at this aspect.
+    let window = RenderOptions {
+        domain: Some([-2.0, 2.0, -1.0, 1.0]),
+        ..RenderOptions::default()
+    };
+    let lay = frame_layout(Some(&cells), Some(&grid), &window).unwrap();
+    assert!(
+        (lay.x0 + 2.0).abs() < 1e-9 && (lay.x1 - 2.0).abs() < 1e-9,
+        "{lay:?}"
+    );
+    assert!(
+        (lay.y0 + 1.0).abs() < 0.01 && (lay.y1 - 1.0).abs() < 0.01,
+        "{lay:?}"
+    );
+
+    // The command line's words for them.
+    use polymorph::cli::render::{ZoomArg, parse_zoom};
+    assert_eq!(parse_zoom("tissue"), Ok(ZoomArg::Tissue));
+    assert_eq!(parse_zoom("domain"), Ok(ZoomArg::Domain));
+    assert_eq!(
+        parse_zoom("-2,2,-1,1.5"),
+        Ok(ZoomArg::Window([-2.0, 2.0, -1.0, 1.5]))
+    );
+    assert!(parse_zoom("2,-2,-1,1").unwrap_err().contains("X0 < X1"));
+    assert!(parse_zoom("tisue").unwrap_err().contains("tissue"));
+}
+
+#[test]
+fn cell_types_are_drawn_in_the_colours_the_model_names() {
+    // The language: `name: "#rrggbb"` (or "#rgb"); a type without one keeps the palette's.
+    use polymorph::lang::check::{Options, check_source};
+    let flag = std::fs::read_to_string("models/french_flag.pm").unwrap();
+    let line = flag
+        .lines()
+        .find(|l| l.starts_with("cell types"))
+        .unwrap()
+        .to_string();
+    let with = |types: &str| flag.replace(&line, types);
+    let file = Path::new("models/french_flag.pm");
+    let checked = check_source(
+        &with(r##"cell types { blue: "#1F77b4", white: "#fff", red }"##),
+        file,
+        &Options::default(),
+    );
+    let ir = checked.ir.expect("the model checks");
+    assert_eq!(
+        ir.cell_type_colours,
+        [Some([0x1f, 0x77, 0xb4]), Some([255, 255, 255]), None]
+    );
+    assert_eq!(
+        ir.cell_type_labels(),
+        ["blue (#1f77b4)", "white (#ffffff)", "red"]
+    );
+    let checked = check_source(
+        &with(r#"cell types { blue: "bleu", white, red }"#),
+        file,
+        &Options::default(),
+    );
+    assert!(checked.ir.is_none());
+    let d = &checked.diagnostics[0];
+    assert_eq!(d.code, "pm::bad-value");
+    assert!(
+        d.message.contains("\"bleu\" is not a colour"),
+        "{}",
+        d.message
+    );
+    // The bundled french flag is blue, white and red.
+    let ir = check_source(&flag, file, &Options::default()).ir.unwrap();
+    let [blue, white, red] = [0, 1, 2].map(|k| ir.cell_type_colours[k].unwrap());
+    assert!(blue[2] > blue[0] && red[0] > red[2] && white.iter().all(|&v| v > 200));
+
+    // The pictures: filled cells in the chosen colours, the palette where none is chosen.
+    let dir = TempDir::new("type-colours");
+    run_folder(&dir.0, true, true);
+    let chosen = [Some([0x1f, 0x77, 0xb4]), Some([255, 255, 255]), None];
+    let opts = RenderOptions {
+        style: CellStyle::Fill,
+        type_colours: chosen.to_vec(),
+        ..RenderOptions::default()
+    };
+    let paths = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+    let cells = read_vtp(&dir.0.join("cells_000000.vtp")).unwrap();
+    let grid = read_vts(&dir.0.join("grid_000000.vts")).unwrap();
+    let lay = frame_layout(Some(&cells), Some(&grid), &opts).unwrap();
+    let img = Image::read(&paths[0]);
+    let t = tissue();
+    for p in 0..t.cell_count() {
+        let ty = t.cell_type[p] as usize;
+        let want = chosen[ty].unwrap_or_else(|| type_colour(ty as i64));
+        let (cx, cy) = t.centroid(p);
+        assert_eq!(img.at(lay.to_pixel(cx, cy)), want, "cell {p} of type {ty}");
+    }
+
+    // Outlines over the heat map: each over the halo that contrasts more with it.
+    assert_eq!(halo_for([255, 255, 255]), DARK_HALO);
+    assert_eq!(halo_for([0xf0, 0xe4, 0x42]), DARK_HALO);
+    assert_eq!(halo_for([0, 0, 0x80]), LIGHT_HALO);
+    for c in (0..8)
+        .map(type_colour)
+        .chain([[0x1f, 0x77, 0xb4], [255, 255, 255]])
+    {
+        assert!(
+            contrast(c, halo_for(c)) >= 4.5,
+            "{c:?} on {:?}",
+            halo_for(c)
+        );
+    }
+    let navy = RenderOptions {
+        type_colours: vec![Some([0, 0, 0x80]); 3],
+        ..RenderOptions::default()
+    };
+    let paths = render_folder(&dir.0, &navy, &dir.0.join("png-navy")).unwrap();
+    let img = Image::read(&paths[0]);
+    let lay = frame_layout(Some(&cells), Some(&grid), &navy).unwrap();
+    // Along cell 0's first edge, inwards: the light halo, then the navy line.
+    let r = t.range(0);
+    let (ax, ay, bx, by) = (
+        t.x[r.start],
+        t.y[r.start],
+        t.x[r.start + 1],
+        t.y[r.start + 1],
+    );
+    let (mx, my) = ((ax + bx) / 2.0, (ay + by) / 2.0);
+    let (cx, cy) = t.centroid(0);
+    let l = (cx - mx).hypot(cy - my);
+    let px = 1.0 / lay.scale().0;
+    let seen: Vec<[u8; 3]> = (0..8)
+        .map(|k| {
+            let d = k as f64 * px;
+            img.at(lay.to_pixel(mx + d * (cx - mx) / l, my + d * (cy - my) / l))
+        })
+        .collect();
+    assert!(
+        seen.contains(&LIGHT_HALO),
+        "no light halo at cell 0's edge: {seen:?}"
+    );
+    assert!(
+        seen.contains(&[0, 0, 0x80]),
+        "no navy outline at cell 0's edge: {seen:?}"
+    );
+}
+
+#[test]
+fn a_movie_has_every_frame_and_pictures_are_deterministic() {
+    let dir = TempDir::new("movie");
+    run_folder(&dir.0, true, true);
+    let opts = RenderOptions::default();
+    let movie = render_movie(&dir.0, &opts, &dir.0.join("m"), MovieFormat::Apng, 5).unwrap();
+    assert_eq!(movie.frames, FRAMES);
+    assert_eq!(movie.path, dir.0.join("m").join("animation.png"));
+    let file = std::io::BufReader::new(std::fs::File::open(&movie.path).unwrap());
+    let mut reader = png::Decoder::new(file).read_info().unwrap();
+    let actl = reader.info().animation_control.expect("an animated PNG");
+    assert_eq!(actl.num_frames as usize, FRAMES);
+    assert_eq!(actl.num_plays, 0, "it loops");
+    let (w, h) = (reader.info().width, reader.info().height);
+    assert_eq!((w, h), (movie.width, movie.height));
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let mut decoded = 0;
+    let mut last = Vec::new();
+    while let Ok(info) = reader.next_frame(&mut buf) {
+        assert_eq!((info.width, info.height), (w, h));
+        let fc = reader
+            .info()
+            .frame_control
+            .expect("a frame control per frame");
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 5));
+        decoded += 1;
+        last = buf[..info.buffer_size()].to_vec();
+    }
+    assert_eq!(decoded, FRAMES);
+    // Its last frame is the last picture, pixel for pixel.
+    let pictures = render_folder(&dir.0, &opts, &dir.0.join("png")).unwrap();
+    assert_eq!(last, Image::read(&pictures[FRAMES - 1]).rgb);
+
+    // The same input gives the same bytes, whether drawn alone or among others.
+    let again = render_folder(&dir.0, &opts, &dir.0.join("png2")).unwrap();
+    for (a, b) in pictures.iter().zip(&again) {
+        assert_eq!(
+            std::fs::read(a).unwrap(),
+            std::fs::read(b).unwrap(),
+            "{a:?}"
+        );
+    }
+    let movie2 = render_movie(&dir.0, &opts, &dir.0.join("m2"), MovieFormat::Apng, 5).unwrap();
+    assert_eq!(
+        std::fs::read(&movie.path).unwrap(),
+        std::fs::read(&movie2.path).unwrap()
+    );
+    let ends = render_first_and_last(&dir.0, &opts, &dir.0.join("ends")).unwrap();
+    let names: Vec<_> = ends
+        .iter()
+        .map(|p| p.file_name().unwrap().to_owned())
+        .collect();
+    assert_eq!(names, ["frame_000000.png", "frame_000002.png"]);
+}
+
+fn polymorph(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_polymorph"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .env("NO_COLOR", "1");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr),
+    )
+}
+
+#[test]
+fn a_run_ends_with_its_first_and_last_frame_drawn() {
+    let dir = TempDir::new("end-of-run");
+    let out = dir.0.join("flag");
+    let o = out.to_str().unwrap();
+    let args = [
+        "run",
+        "models/french_flag.pm",
+        "--end",
+        "0.002",
+        "--frames",
+        "2",
+    ];
+    let (code, text) = polymorph(&[&args[..], &["-o", o]].concat(), &[]);
+    assert_eq!(code, 0, "{text}");
+    let first = out.join("frame_000000.png");
+    let last = out.join("frame_000002.png");
+    assert!(first.is_file() && last.is_file(), "{text}");
+    assert!(!out.join("frame_000001.png").exists());
+    // What it says: the cells per type, the files, the pictures, the command for the rest.
+    for want in [
+        "cells at t = 0.002: 72 (blue 0, white 0, red 72)",
+        "3 cells_*.vtp, 3 grid_*.vts, cells.pvd, checkpoint.bin, final.off, grid.pvd, run.json, summary.csv, 2 frame_*.png: ",
+        &format!("pictures: {}, {}", first.display(), last.display()),
+        &format!("every frame: polymorph render {o}"),
+    ] {
+        assert!(text.contains(want), "no `{want}` in:\n{text}");
+    }
+    // The model's colours are in run.json, and the picture is the domain's shape (12 x 6).
+    let manifest = std::fs::read_to_string(out.join("run.json")).unwrap();
+    assert!(manifest.contains("\"cell_type_colours\""), "{manifest}");
+    let opts = polymorph::cli::render::options_for_run(&out);
+    assert_eq!(opts.title.as_deref(), Some("french_flag"));
+    assert_eq!(opts.type_names, ["blue", "white", "red"]);
+    assert!(opts.type_colours.iter().all(Option::is_some));
+    let img = Image::read(&last);
+    assert_eq!(img.w, 1200);
+    assert!(img.h < 800, "{} x {}", img.w, img.h);
+
+    // --no-pictures draws none; --quiet says only the run's own line.
+    let out2 = dir.0.join("flag2");
+    let o2 = out2.to_str().unwrap();
+    let (code, text) = polymorph(
+        &[&args[..], &["-o", o2, "--no-pictures", "--quiet"]].concat(),
+        &[],
+    );
+    assert_eq!(code, 0, "{text}");
+    assert!(!out2.join("frame_000000.png").exists());
+    assert!(!text.contains("pictures:"), "{text}");
+
+    // `render --animate` on the run; an MP4 without ffmpeg is a clear I/O error.
+    let (code, text) = polymorph(&["render", o, "--animate"], &[]);
+    assert_eq!(code, 0, "{text}");
+    assert!(out.join("animation.png").is_file(), "{text}");
+    assert!(text.contains("3 frames"), "{text}");
+    let (code, text) = polymorph(
+        &["render", o, "--animate", "--mp4"],
+        &[("PATH", "/nonexistent")],
+    );
+    assert_eq!(code, 4, "{text}");
+    assert!(text.contains("ffmpeg is not on the PATH"), "{text}");
+    assert!(!out.join("animation.mp4").exists());
 }

@@ -28,7 +28,14 @@ pub fn is_ours(name: &str) -> bool {
         || frame("frame_", ".png")
         || matches!(
             name,
-            "cells.pvd" | "grid.pvd" | "summary.csv" | "final.off" | "run.json" | "checkpoint.bin"
+            "cells.pvd"
+                | "grid.pvd"
+                | "summary.csv"
+                | "final.off"
+                | "run.json"
+                | "checkpoint.bin"
+                | "animation.png"
+                | "animation.mp4"
         )
         || name.ends_with(".tmp")
 }

@@ -1,9 +1,10 @@
-//! The cells: filled polygons with a thin outline, or thick outlines over a dark halo, each
-//! drawn half a halo inside its own cell.
+//! The cells: filled polygons with a thin outline, or thick outlines over a halo (dark or
+//! light, whichever contrasts more with the outline's colour), each drawn half a halo inside
+//! its own cell.
 
 use plotters::prelude::*;
 
-use super::colours::{ColourMap, rgb, type_colour};
+use super::colours::{ColourMap, cell_type_colour, halo_for, rgb};
 use super::layout::{Chart, DrawResult};
 use super::options::CellStyle;
 use super::plan::{CellColour, Plan};
@@ -70,8 +71,10 @@ pub(super) fn draw_cells(
 ) -> DrawResult {
     let colour_of = |p: usize| -> [u8; 3] {
         match &plan.colour_by {
-            CellColour::Type(None) => type_colour(0),
-            CellColour::Type(Some(t)) => type_colour(t.get(p).copied().unwrap_or(0)),
+            CellColour::Type(None) => cell_type_colour(0, plan.type_colours),
+            CellColour::Type(Some(t)) => {
+                cell_type_colour(t.get(p).copied().unwrap_or(0), plan.type_colours)
+            }
             CellColour::Field(_, v, (lo, hi)) => {
                 ColourMap::Plasma.colour((v.get(p).copied().unwrap_or(f64::NAN) - lo) / (hi - lo))
             }
@@ -109,8 +112,8 @@ pub(super) fn draw_cells(
                 .iter()
                 .map(|(pts, col)| (inset(pts, d), *col))
                 .collect();
-            chart.draw_series(polys.iter().map(|(pts, _)| {
-                PathElement::new(closed(pts), RGBColor(20, 20, 20).stroke_width(HALO_WIDTH))
+            chart.draw_series(polys.iter().map(|(pts, col)| {
+                PathElement::new(closed(pts), rgb(halo_for(*col)).stroke_width(HALO_WIDTH))
             }))?;
             chart.draw_series(polys.iter().map(|(pts, col)| {
                 PathElement::new(closed(pts), rgb(*col).stroke_width(OUTLINE_WIDTH))

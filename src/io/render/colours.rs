@@ -105,6 +105,48 @@ pub fn type_colour(k: i64) -> [u8; 3] {
     PALETTE[k.rem_euclid(PALETTE.len() as i64) as usize]
 }
 
+/// The colour of cell type `k`: the one the model chose for it, else the palette's.
+pub fn cell_type_colour(k: i64, chosen: &[Option<[u8; 3]>]) -> [u8; 3] {
+    usize::try_from(k)
+        .ok()
+        .and_then(|i| chosen.get(i).copied().flatten())
+        .unwrap_or_else(|| type_colour(k))
+}
+
+/// The dark and the light halo an outline is drawn over.
+pub const DARK_HALO: [u8; 3] = [20, 20, 20];
+pub const LIGHT_HALO: [u8; 3] = [240, 240, 240];
+
+/// Relative luminance (WCAG 2), 0 for black to 1 for white.
+pub fn luminance(c: [u8; 3]) -> f64 {
+    let lin = |v: u8| {
+        let s = f64::from(v) / 255.0;
+        if s <= 0.04045 {
+            s / 12.92
+        } else {
+            ((s + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2])
+}
+
+/// WCAG 2 contrast ratio of two colours, 1 (the same) to 21 (black on white).
+pub fn contrast(a: [u8; 3], b: [u8; 3]) -> f64 {
+    let (la, lb) = (luminance(a), luminance(b));
+    (la.max(lb) + 0.05) / (la.min(lb) + 0.05)
+}
+
+/// The halo an outline of colour `c` is drawn over: dark or light, whichever contrasts more
+/// with it, so that the outline stands out from any heat-map colour beneath (a white or yellow
+/// type gets the dark halo, a navy one the light).
+pub fn halo_for(c: [u8; 3]) -> [u8; 3] {
+    if contrast(c, DARK_HALO) >= contrast(c, LIGHT_HALO) {
+        DARK_HALO
+    } else {
+        LIGHT_HALO
+    }
+}
+
 pub(super) fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }

@@ -85,7 +85,9 @@ pub fn list_frames(dir: &Path) -> Result<Vec<FrameFiles>, RenderError> {
     Ok(frames)
 }
 
-fn read_frame(f: &FrameFiles) -> Result<(Option<CellsFrame>, Option<GridFrame>), RenderError> {
+pub(super) fn read_frame(
+    f: &FrameFiles,
+) -> Result<(Option<CellsFrame>, Option<GridFrame>), RenderError> {
     let cells = f.cells.as_deref().map(read_vtp).transpose()?;
     let grid = f.grid.as_deref().map(read_vts).transpose()?;
     Ok((cells, grid))
@@ -100,6 +102,51 @@ pub fn render_folder(
 ) -> Result<Vec<PathBuf>, RenderError> {
     check_options(opts)?;
     let frames = list_frames(dir)?;
+    render_some(&frames, &(0..frames.len()).collect::<Vec<_>>(), opts, out)
+}
+
+/// Renders the first and the last frame of the run folder `dir` into `out`, named as
+/// [`render_folder`] names them, with the scales of these two frames; returns their paths
+/// (one when the run has one frame).
+pub fn render_first_and_last(
+    dir: &Path,
+    opts: &RenderOptions,
+    out: &Path,
+) -> Result<Vec<PathBuf>, RenderError> {
+    check_options(opts)?;
+    let frames = list_frames(dir)?;
+    let last = frames.len() - 1;
+    let which: Vec<usize> = if last == 0 { vec![0] } else { vec![0, last] };
+    render_some(&frames, &which, opts, out)
+}
+
+/// Draws `frames[k]` for each `k` in `which` (as `frame_k.png`) with the scales of those
+/// frames.
+fn render_some(
+    frames: &[FrameFiles],
+    which: &[usize],
+    opts: &RenderOptions,
+    out: &Path,
+) -> Result<Vec<PathBuf>, RenderError> {
+    writable_folder(out)?;
+    let chosen: Vec<FrameFiles> = which.iter().map(|&k| frames[k].clone()).collect();
+    let opts = steady_options(&chosen, opts)?;
+    let paths: Vec<PathBuf> = which
+        .iter()
+        .map(|k| out.join(format!("frame_{k:06}.png")))
+        .collect();
+    let draw = |i: usize| -> Result<(), RenderError> {
+        let (c, g) = read_frame(&chosen[i])?;
+        render_frame(c.as_ref(), g.as_ref(), &opts, chosen[i].time, &paths[i])
+    };
+    // The first frame alone, so that a mistake shows at once; then the rest in parallel.
+    draw(0)?;
+    (1..chosen.len()).into_par_iter().try_for_each(draw)?;
+    Ok(paths)
+}
+
+/// Creates `out` if need be, and checks that a file can be written in it.
+pub(super) fn writable_folder(out: &Path) -> Result<(), RenderError> {
     let unwritable = |source| RenderError::Unwritable {
         path: out.to_path_buf(),
         source,
@@ -108,19 +155,7 @@ pub fn render_folder(
     let probe = out.join(format!(".polymorph-render-{}.tmp", std::process::id()));
     std::fs::write(&probe, b"").map_err(unwritable)?;
     let _ = std::fs::remove_file(&probe);
-
-    let opts = steady_options(&frames, opts)?;
-    let paths: Vec<PathBuf> = (0..frames.len())
-        .map(|k| out.join(format!("frame_{k:06}.png")))
-        .collect();
-    let draw = |k: usize| -> Result<(), RenderError> {
-        let (c, g) = read_frame(&frames[k])?;
-        render_frame(c.as_ref(), g.as_ref(), &opts, frames[k].time, &paths[k])
-    };
-    // The first frame alone, so that a mistake shows at once; then the rest in parallel.
-    draw(0)?;
-    (1..frames.len()).into_par_iter().try_for_each(draw)?;
-    Ok(paths)
+    Ok(())
 }
 
 /// The options [`render_folder`] draws `frames` with: when `same_scales_for_all_frames`,
@@ -144,7 +179,7 @@ pub fn steady_options(
             Ok((
                 field.and_then(|(_, v)| finite_range(&v)),
                 cv.and_then(|(_, v)| finite_range(&v)),
-                data_domain(c.as_ref(), g.as_ref()),
+                data_domain(c.as_ref(), g.as_ref(), opts.zoom),
             ))
         })
         .collect::<Result<Vec<_>, _>>()?;

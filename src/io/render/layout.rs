@@ -1,11 +1,12 @@
 //! Where things lie in the picture: the plot's box at equal aspect ratio, the margins for the
-//! labels, the right-hand panel, and the drawing surfaces they are drawn on.
+//! labels, the right-hand panel, the picture's size cut to fit them, and the drawing surfaces
+//! they are drawn on.
 
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use super::options::RenderOptions;
+use super::options::{RenderOptions, Zoom};
 use crate::io::vtk_read::{CellsFrame, GridFrame};
 
 /// The surfaces drawn on: the chart whose plotting area is the plot's box, the whole
@@ -73,12 +74,18 @@ impl FrameLayout {
     }
 }
 
-/// Sizes in pixels at the default 1200 x 1000, scaled with the picture.
+/// Sizes in pixels at the default 1200 x 1000, scaled with the largest picture the options
+/// allow (not with the picture cut from it, so that a wide domain's text is not tiny).
 pub(super) struct Metrics {
     pub(super) s: f64,
 }
 
 impl Metrics {
+    pub(super) fn of(opts: &RenderOptions) -> Metrics {
+        Metrics {
+            s: (f64::from(opts.width) / 1200.0).min(f64::from(opts.height) / 1000.0),
+        }
+    }
     pub(super) fn px(&self, v: f64) -> i32 {
         (v * self.s).round() as i32
     }
@@ -93,9 +100,17 @@ pub(super) struct Panel {
     pub(super) field_bar: bool,
     pub(super) cells_bar: bool,
     pub(super) legend: bool,
+    /// The rows the legend may need (one per type).
+    pub(super) legend_rows: usize,
     /// The longest type label, in characters (the legend is widened to fit it).
     pub(super) label_chars: usize,
 }
+
+/// The legend's rows: its heading, then one row per type.
+pub(super) const LEGEND_HEAD: f64 = 42.0;
+pub(super) const LEGEND_ROW: f64 = 36.0;
+/// A legend of more types than this ends with "+N more" rather than make the picture taller.
+const LEGEND_MAX_ROWS: usize = 10;
 
 impl Panel {
     fn width(&self, m: &Metrics) -> i32 {
@@ -106,6 +121,15 @@ impl Panel {
             } else {
                 0
             }
+    }
+
+    /// The picture height the legend needs, from the plot's top.
+    fn height(&self, m: &Metrics) -> i32 {
+        if !self.legend {
+            return 0;
+        }
+        let rows = self.legend_rows.clamp(1, LEGEND_MAX_ROWS) as f64;
+        m.px(LEGEND_HEAD + LEGEND_ROW * rows + MARGIN)
     }
 }
 
@@ -159,10 +183,21 @@ fn grid_bbox(g: &GridFrame) -> Option<[f64; 4]> {
     Some([x0, x1, y0, y1])
 }
 
-/// The domain a frame shows by itself: the grid's nodes and the cells, or the cells with a
-/// margin of 4% without a grid; a degenerate extent is widened.
-pub(super) fn data_domain(cells: Option<&CellsFrame>, grid: Option<&GridFrame>) -> [f64; 4] {
+/// The window a frame shows by itself: with [`Zoom::Domain`] the grid's nodes and the cells,
+/// or the cells with a margin of 4% without a grid; with [`Zoom::Tissue`] the cells with a
+/// margin of a tenth of their larger side. A degenerate extent is widened.
+pub(super) fn data_domain(
+    cells: Option<&CellsFrame>,
+    grid: Option<&GridFrame>,
+    zoom: Zoom,
+) -> [f64; 4] {
     let cb = cells.and_then(cells_bbox);
+    if zoom == Zoom::Tissue
+        && let Some(b) = cb
+    {
+        let pad = 0.1 * (b[1] - b[0]).max(b[3] - b[2]);
+        return widened([b[0] - pad, b[1] + pad, b[2] - pad, b[3] + pad]);
+    }
     let gb = grid.and_then(grid_bbox);
     // Without a grid, a margin of 4% around the cells; with one, its nodes' span.
     let cb = cb.map(|b| {
@@ -172,8 +207,11 @@ pub(super) fn data_domain(cells: Option<&CellsFrame>, grid: Option<&GridFrame>) 
         let pad = 0.04 * (b[1] - b[0]).max(b[3] - b[2]);
         [b[0] - pad, b[1] + pad, b[2] - pad, b[3] + pad]
     });
-    let mut b = bbox_union(gb, cb).unwrap_or([0.0, 1.0, 0.0, 1.0]);
-    // A degenerate extent (one node, one point) gets a unit's or 10% width.
+    widened(bbox_union(gb, cb).unwrap_or([0.0, 1.0, 0.0, 1.0]))
+}
+
+/// A degenerate extent (one node, one point) gets a unit's or 10% width.
+fn widened(mut b: [f64; 4]) -> [f64; 4] {
     for (lo, hi) in [(0, 1), (2, 3)] {
         if b[hi] - b[lo] <= 1e-12 * b[lo].abs().max(b[hi].abs()).max(1e-300) {
             let half = 0.05 * b[lo].abs().max(10.0);
@@ -184,37 +222,39 @@ pub(super) fn data_domain(cells: Option<&CellsFrame>, grid: Option<&GridFrame>) 
     b
 }
 
+/// Where the plot lies: as large as the largest picture allows at equal scales, and the
+/// picture cut to fit it (and the legend's rows), so that a wide domain gives a wide picture.
 pub(super) fn layout(
     cells: Option<&CellsFrame>,
     grid: Option<&GridFrame>,
     opts: &RenderOptions,
     panel: Panel,
 ) -> FrameLayout {
-    let m = Metrics {
-        s: (f64::from(opts.width) / 1200.0).min(f64::from(opts.height) / 1000.0),
-    };
-    let b = opts.domain.unwrap_or_else(|| data_domain(cells, grid));
-    let (w, h) = (opts.width as i32, opts.height as i32);
-    let avail_x0 = m.px(MARGIN + LEFT_LABELS);
-    let avail_x1 = w - m.px(MARGIN) - panel.width(&m);
-    let avail_y0 = m.px(TOP);
-    let avail_y1 = h - m.px(MARGIN + BOTTOM_LABELS);
-    let aw = f64::from((avail_x1 - avail_x0).max(2) - 1);
-    let ah = f64::from((avail_y1 - avail_y0).max(2) - 1);
+    let m = Metrics::of(opts);
+    let b = opts
+        .domain
+        .unwrap_or_else(|| data_domain(cells, grid, opts.zoom));
+    let left = m.px(MARGIN + LEFT_LABELS);
+    let right = m.px(MARGIN) + panel.width(&m);
+    let above = m.px(TOP);
+    let below = m.px(MARGIN + BOTTOM_LABELS);
+    let aw = f64::from((opts.width as i32 - left - right).max(2) - 1);
+    let ah = f64::from((opts.height as i32 - above - below).max(2) - 1);
     let (dx, dy) = (b[1] - b[0], b[3] - b[2]);
     let scale = (aw / dx).min(ah / dy);
     let pw = (dx * scale).round() as i32 + 1;
     let ph = (dy * scale).round() as i32 + 1;
-    let left = avail_x0 + (avail_x1 - avail_x0 - pw) / 2;
-    let top = avail_y0 + (avail_y1 - avail_y0 - ph) / 2;
+    let width = left + pw + right;
+    let height = (above + ph + below).max(above + panel.height(&m));
+    let top = above + (height - above - ph - below).max(0) / 2;
     // Exact equal scales: widen the shorter side's range to the rounded pixel size.
     let x1 = b[0] + f64::from(pw - 1) / scale;
     let y1 = b[2] + f64::from(ph - 1) / scale;
     let (xc, yc) = ((b[0] + b[1]) / 2.0, (b[2] + b[3]) / 2.0);
     let (hx, hy) = ((x1 - b[0]) / 2.0, (y1 - b[2]) / 2.0);
     FrameLayout {
-        width: opts.width,
-        height: opts.height,
+        width: width as u32,
+        height: height as u32,
         left,
         top,
         w: pw,

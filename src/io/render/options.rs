@@ -17,6 +17,17 @@ pub enum CellStyle {
     Outline,
 }
 
+/// Which part of the plane a picture shows when no explicit window is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Zoom {
+    /// The grid's extent and the cells' (the whole domain of a run).
+    #[default]
+    Domain,
+    /// The tissue's bounding box with a margin of a tenth of its larger side (the whole
+    /// domain when there are no cells).
+    Tissue,
+}
+
 /// What to draw and how.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
@@ -27,20 +38,28 @@ pub struct RenderOptions {
     /// qualitative palette.
     pub cells_by: Option<String>,
     pub style: CellStyle,
-    /// Picture size in pixels.
+    /// The largest picture, in pixels: the picture is cut to the plot's aspect ratio, so one
+    /// side is this size and the other at most (sizes of text scale with this box).
     pub width: u32,
     pub height: u32,
     /// Fixed colour-bar ranges; `None`: from the data.
     pub field_range: Option<(f64, f64)>,
     pub cells_range: Option<(f64, f64)>,
-    /// The domain shown, `[x0, x1, y0, y1]`; `None`: the grid's extent and the cells'
-    /// (widened to equal aspect ratio either way).
+    /// The window shown, `[x0, x1, y0, y1]`; `None`: what `zoom` says (widened to equal
+    /// aspect ratio either way).
     pub domain: Option<[f64; 4]>,
+    pub zoom: Zoom,
     /// [`render_folder`](super::render_folder): the same colour ranges and domain for all frames (comparable
     /// pictures, a steady movie) instead of each frame's own.
     pub same_scales_for_all_frames: bool,
     /// The names of the cell types, by type index, for the legend (the index where missing).
     pub type_names: Vec<String>,
+    /// The colours of the cell types, by type index, as the model names them (`None` or
+    /// missing: the palette's colour, [`type_colour`](super::type_colour)).
+    pub type_colours: Vec<Option<[u8; 3]>>,
+    /// The model's name, first in the title (the title is the name, the field shown and the
+    /// time).
+    pub title: Option<String>,
 }
 
 impl Default for RenderOptions {
@@ -54,8 +73,11 @@ impl Default for RenderOptions {
             field_range: None,
             cells_range: None,
             domain: None,
+            zoom: Zoom::Domain,
             same_scales_for_all_frames: true,
             type_names: Vec::new(),
+            type_colours: Vec::new(),
+            title: None,
         }
     }
 }
@@ -96,6 +118,8 @@ pub enum RenderError {
     Write { path: PathBuf, source: io::Error },
     #[error("cannot draw the picture {}: {msg}", path.display())]
     Draw { path: PathBuf, msg: String },
+    #[error("cannot make the movie {}: {msg}", path.display())]
+    Movie { path: PathBuf, msg: String },
     #[error("cannot render: {0}")]
     Invalid(String),
 }

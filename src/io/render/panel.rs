@@ -1,14 +1,16 @@
-//! The right-hand panel: the colour bars of the grid field and of a per-cell field, and the
-//! legend of the cell types.
+//! The right-hand panel: the colour bars of the grid field and of a per-cell field (each as
+//! tall as the plot, its two ends labelled), and the legend of the cell types.
 
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::colours::{COLOURS, ColourMap, rgb, type_colour};
-use super::layout::{DrawResult, FrameLayout, MARGIN, Metrics, Panel, Root, TOP};
+use super::colours::{COLOURS, ColourMap, cell_type_colour, rgb};
+use super::layout::{
+    DrawResult, FrameLayout, LEGEND_HEAD, LEGEND_ROW, MARGIN, Metrics, Panel, Root,
+};
 use super::options::RenderOptions;
 use super::plan::{CellColour, Plan};
-use super::text::{FONT, TickFormat, ticks};
+use super::text::{FONT, TickFormat, end_label, ticks};
 
 /// The panel right of the plot: the colour bars, then the type legend.
 pub(super) fn draw_panel(
@@ -20,11 +22,8 @@ pub(super) fn draw_panel(
     opts: &RenderOptions,
 ) -> DrawResult {
     let mut x = lay.left + lay.w + m.px(36.0);
-    let bar_h = lay
-        .h
-        .max(m.px(420.0))
-        .min(opts.height as i32 - m.px(TOP + MARGIN + 30.0));
-    let bar_top = (lay.top + lay.h / 2 - bar_h / 2).max(m.px(TOP));
+    // The bar spans the plot's rows: its frame lies on the plot's top and bottom rows.
+    let (bar_top, bar_h) = (lay.top, lay.h - 1);
     if panel.field_bar
         && let Some((name, _)) = &plan.field
     {
@@ -49,23 +48,16 @@ pub(super) fn draw_panel(
     if panel.legend
         && let CellColour::Type(Some(types)) = &plan.colour_by
     {
-        let top = lay.top.min(bar_top);
-        let rows = (opts.height as i32 - m.px(MARGIN) - top - m.px(42.0)) / m.px(36.0);
-        legend(
-            root,
-            m,
-            x,
-            top,
-            types,
-            &opts.type_names,
-            rows.max(1) as usize,
-        )?;
+        let top = lay.top;
+        let rows = (lay.height as i32 - m.px(MARGIN) - top - m.px(LEGEND_HEAD)) / m.px(LEGEND_ROW);
+        legend(root, m, x, top, types, opts, rows.max(1) as usize)?;
     }
     Ok(())
 }
 
-/// A vertical colour bar at column `x`, rows `top..top + h`: the map's 256 colours, ticks with
-/// values to its right, and the field's name beside them.
+/// A vertical colour bar at column `x`, rows `top..top + h`: the map's 256 colours, its two
+/// ends and the ticks between them that leave room for the end labels, with values to its
+/// right, and the field's name beside them.
 #[allow(clippy::too_many_arguments)]
 fn colour_bar(
     root: &Root,
@@ -97,14 +89,21 @@ fn colour_bar(
     let (t, _) = ticks(lo, hi, n);
     let f = TickFormat::new(&t, lo, hi);
     let font = (FONT, m.font(24.0)).into_font().color(&BLACK);
+    let row = |v: f64| top + h - ((v - lo) / (hi - lo) * h as f64).round() as i32;
+    // The ends first; a tick closer to an end than a label's height would overlap it.
+    let gap = m.px(30.0);
+    let mut labels = vec![(top + h, end_label(&f, lo)), (top, end_label(&f, hi))];
+    labels.extend(
+        t.iter()
+            .map(|&v| (row(v), f.fmt(v)))
+            .filter(|(y, _)| (y - top).abs() >= gap && (y - top - h).abs() >= gap),
+    );
     let mut widest = 0;
-    for v in &t {
-        let y = top + h - ((v - lo) / (hi - lo) * h as f64).round() as i32;
+    for (y, label) in labels {
         root.draw(&PathElement::new(
             vec![(x + bw, y), (x + bw + m.px(7.0), y)],
             BLACK.stroke_width(m.px(2.0).max(1) as u32),
         ))?;
-        let label = f.fmt(*v);
         let (tw, _) = root.estimate_text_size(&label, &font)?;
         widest = widest.max(tw as i32);
         root.draw(&Text::new(
@@ -133,9 +132,10 @@ fn legend(
     x: i32,
     top: i32,
     types: &[i64],
-    names: &[String],
+    opts: &RenderOptions,
     rows: usize,
 ) -> DrawResult {
+    let names = &opts.type_names;
     let mut present: Vec<i64> = types.to_vec();
     present.sort_unstable();
     present.dedup();
@@ -148,15 +148,15 @@ fn legend(
             .color(&BLACK)
             .pos(Pos::new(HPos::Left, VPos::Top)),
     ))?;
-    let row = m.px(36.0);
+    let row = m.px(LEGEND_ROW);
     let sw = m.px(24.0);
     // The last row says how many more there are, when they do not all fit.
     let max_rows = if present.len() > rows { rows - 1 } else { rows };
     for (k, &t) in present.iter().take(max_rows).enumerate() {
-        let y = top + m.px(42.0) + k as i32 * row;
+        let y = top + m.px(LEGEND_HEAD) + k as i32 * row;
         root.draw(&Rectangle::new(
             [(x, y), (x + sw, y + sw)],
-            rgb(type_colour(t)).filled(),
+            rgb(cell_type_colour(t, &opts.type_colours)).filled(),
         ))?;
         root.draw(&Rectangle::new(
             [(x, y), (x + sw, y + sw)],
@@ -174,7 +174,7 @@ fn legend(
         ))?;
     }
     if present.len() > max_rows {
-        let y = top + m.px(42.0) + max_rows as i32 * row;
+        let y = top + m.px(LEGEND_HEAD) + max_rows as i32 * row;
         root.draw(&Text::new(
             format!("+{} more", present.len() - max_rows),
             (x, y),

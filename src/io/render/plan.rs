@@ -10,6 +10,8 @@ pub(super) struct Plan<'a> {
     pub(super) field: Option<(&'a str, Vec<f64>)>,
     pub(super) field_range: (f64, f64),
     pub(super) colour_by: CellColour<'a>,
+    /// The colours the model chose for its cell types.
+    pub(super) type_colours: &'a [Option<[u8; 3]>],
     pub(super) style: CellStyle,
 }
 
@@ -147,16 +149,29 @@ pub(super) fn plan<'a>(
         field,
         field_range,
         colour_by,
+        type_colours: &opts.type_colours,
         style,
     })
 }
 
 pub(super) fn panel_of(plan: &Plan, cells: Option<&CellsFrame>, opts: &RenderOptions) -> Panel {
     let has_cells = cells.is_some_and(|c| c.cell_count() > 0);
+    // The rows the legend may need: every named type (the same in every frame of a run), or
+    // the types present.
+    let present = match &plan.colour_by {
+        CellColour::Type(Some(t)) => {
+            let mut t = t.clone();
+            t.sort_unstable();
+            t.dedup();
+            t.len()
+        }
+        _ => 0,
+    };
     Panel {
         field_bar: plan.field.is_some(),
         cells_bar: has_cells && matches!(plan.colour_by, CellColour::Field(..)),
         legend: has_cells && matches!(plan.colour_by, CellColour::Type(Some(_))),
+        legend_rows: opts.type_names.len().max(present),
         label_chars: opts
             .type_names
             .iter()

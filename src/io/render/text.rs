@@ -1,5 +1,5 @@
 //! The words and numbers on a picture: the built-in font, axis ticks and their labels, the
-//! time stamp.
+//! colour bars' end values, the title.
 
 use std::sync::OnceLock;
 
@@ -136,4 +136,44 @@ pub fn format_time(t: f64) -> String {
         s
     };
     s.replace('-', "\u{2212}")
+}
+
+/// A picture's title: the model's name, the grid field, the per-cell field that colours the
+/// cells, and the time, e.g. `french_flag: m, t = 3` or `cell_sorting: cells by area, t = 4`.
+pub fn title(model: Option<&str>, field: Option<&str>, cells_by: Option<&str>, t: f64) -> String {
+    let mut what: Vec<String> = Vec::new();
+    what.extend(field.map(str::to_string));
+    what.extend(cells_by.map(|n| format!("cells by {n}")));
+    what.push(format!("t = {}", format_time(t)));
+    let what = what.join(", ");
+    match model {
+        Some(m) if !m.is_empty() => format!("{m}: {what}"),
+        _ => what,
+    }
+}
+
+/// A colour bar's end value: three significant digits in the ticks' unit, so that the ends
+/// of a range such as 0.0137 .. 2.87 read as themselves, not as the nearest tick.
+pub(super) fn end_label(f: &TickFormat, v: f64) -> String {
+    let scaled = v / 10f64.powi(f.exp);
+    let s = if scaled == 0.0 || !scaled.is_finite() {
+        "0".to_string()
+    } else {
+        let mag = scaled.abs().log10().floor() as i32;
+        let decimals = ((2 - mag).max(0) as usize).max(f.decimals);
+        let s = format!("{scaled:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".to_string()
+    } else {
+        s.replace('-', "\u{2212}")
+    }
 }
