@@ -36,6 +36,7 @@ fn short_run(model: &str, out: &Path) -> RunArgs {
         resume: None,
         timings: false,
         render: false,
+        no_pictures: false,
     }
 }
 

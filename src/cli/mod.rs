@@ -9,6 +9,7 @@ pub mod args;
 pub mod check;
 pub mod collect;
 pub mod console;
+pub mod pictures;
 pub mod render;
 pub mod run;
 pub mod setup;

@@ -46,6 +46,9 @@ pub struct RunArgs {
     /// Also write frame_NNNNNN.png pictures as the frames are written.
     #[arg(long)]
     pub render: bool,
+    /// Do not draw the first and last frame as pictures at the end.
+    #[arg(long)]
+    pub no_pictures: bool,
 }
 
 /// Runs `polymorph run` inside its own worker pool; returns the exit code.
@@ -79,6 +82,7 @@ fn run_in_pool(args: &RunArgs) -> i32 {
         quiet: args.quiet,
         timings: args.timings,
         render: args.render,
+        pictures: !args.no_pictures,
     };
     execute(&request, &how)
 }
@@ -134,6 +138,8 @@ pub struct Execution {
     pub quiet: bool,
     pub timings: bool,
     pub render: bool,
+    /// Draw the first and last frame at the end.
+    pub pictures: bool,
 }
 
 /// Runs `request` (inside the worker pool) and returns the exit code.
@@ -315,6 +321,13 @@ fn finished(
                     eprintln!("  {stage:<10} {:>9.3} s", d.as_secs_f64());
                 }
             }
+            let end = super::pictures::EndOfRun {
+                pictures: how.pictures,
+                rendered: how.render,
+                report: !how.quiet,
+                timings: how.timings,
+            };
+            super::pictures::end_of_run(engine, dir, end);
             exit::OK
         }
         Err(RunError::Numerical(e)) => {
@@ -358,6 +371,8 @@ fn render_written_frame(dir: &Path, e: &Engine, k: u64) -> std::io::Result<()> {
         domain: Some([d.x0, d.x1, d.y0, d.y1]),
         same_scales_for_all_frames: false,
         type_names: e.ir.cell_types.clone(),
+        type_colours: e.ir.cell_type_colours.clone(),
+        title: Some(e.ir.name.clone()),
         ..RenderOptions::default()
     };
     render_frame(

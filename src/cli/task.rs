@@ -34,6 +34,8 @@ pub fn sweep_task(args: &SweepTaskArgs) -> i32 {
             quiet: true,
             timings: false,
             render: false,
+            // A sweep's runs are many: `polymorph render` draws the ones wanted.
+            pictures: false,
         };
         match pool(Some(job.threads)) {
             Ok(p) => p.install(|| execute(&job.request, &how)),
