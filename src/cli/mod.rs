@@ -10,6 +10,7 @@ pub mod check;
 pub mod collect;
 pub mod console;
 pub mod pictures;
+pub mod progress;
 pub mod render;
 pub mod run;
 pub mod setup;

@@ -257,18 +257,19 @@ impl<'a> Reporter<'a> {
     }
 
     fn frame(&mut self, e: &Engine, k: u64) -> std::io::Result<()> {
-        let rate =
-            (e.step - self.start_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-        let line = format!(
-            "t = {:.4}  cells {}  {:.0} steps/s",
+        let line = super::progress::progress_line(
             e.time,
             e.tissue.cell_count(),
-            rate
+            e.step - self.start_step,
+            self.started.elapsed(),
         );
         match &self.bar {
             Some(b) => {
-                b.set_position(k);
+                // Both, then one draw: each setter draws only when its rate limit allows, so
+                // the one set second would show a frame late.
                 b.set_message(line);
+                b.set_position(k);
+                b.force_draw();
             }
             None => eprintln!("frame {k}/{}  {line}", self.frames),
         }
