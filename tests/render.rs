@@ -708,10 +708,20 @@ fn a_wide_domain_gives_a_wide_picture() {
         img.w,
         img.h
     );
-    let plot_share = f64::from(lay.w * lay.h) / f64::from(img.w * img.h);
+    // Above and below the plot only the title and the axis labels: 169 px at this size
+    // (on main, 830 px of white).
     assert!(
-        plot_share > 0.4,
-        "the plot fills {plot_share:.2} of the picture"
+        img.h as i32 - lay.h <= 170,
+        "a {} px tall plot in a {} px tall picture",
+        lay.h,
+        img.h
+    );
+    // More than half the width is plot (the rest: the labels, the colour bar, the legend).
+    assert!(
+        lay.w as u32 * 2 > img.w,
+        "the plot is {} px of {} wide",
+        lay.w,
+        img.w
     );
     // The field fills the plot: west cold, east hot (a pixel inside the plot's frame).
     assert_eq!(img.at(lay.to_pixel(-4.98, 0.9)), VIRIDIS_BOTTOM);

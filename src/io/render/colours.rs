@@ -113,9 +113,11 @@ pub fn cell_type_colour(k: i64, chosen: &[Option<[u8; 3]>]) -> [u8; 3] {
         .unwrap_or_else(|| type_colour(k))
 }
 
-/// The dark and the light halo an outline is drawn over.
-pub const DARK_HALO: [u8; 3] = [20, 20, 20];
-pub const LIGHT_HALO: [u8; 3] = [240, 240, 240];
+/// The dark and the light halo an outline is drawn over: black and white, so that every
+/// colour has a contrast of at least 4.58 with one of them (the WCAG's 4.5 for text; a grey
+/// of 20 and one of 240 would leave mid-tones such as #1f77b4 at 4.2).
+pub const DARK_HALO: [u8; 3] = [0, 0, 0];
+pub const LIGHT_HALO: [u8; 3] = [255, 255, 255];
 
 /// Relative luminance (WCAG 2), 0 for black to 1 for white.
 pub fn luminance(c: [u8; 3]) -> f64 {
