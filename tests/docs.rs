@@ -517,6 +517,8 @@ enum Other {
 const OTHER_PROGRAMS: &[(&str, &str)] = &[
     // The cargo invocation of the test suite in README.md: cargo's own options.
     ("cargo test ", "cargo's options"),
+    // The install command in README.md: cargo's own options.
+    ("cargo install ", "cargo's options"),
     // The submission of the SLURM script in sweeps.md: SLURM's command.
     ("sbatch ", "SLURM's command"),
 ];
