@@ -196,7 +196,23 @@ pub(super) fn data_domain(
         && let Some(b) = cb
     {
         let pad = 0.1 * (b[1] - b[0]).max(b[3] - b[2]);
-        return widened([b[0] - pad, b[1] + pad, b[2] - pad, b[3] + pad]);
+        let mut z = [b[0] - pad, b[1] + pad, b[2] - pad, b[3] + pad];
+        // The margin stops at the grid's edge: beyond it there is nothing to show.
+        if let Some(g) = grid.and_then(grid_bbox) {
+            z = [
+                z[0].max(g[0]),
+                z[1].min(g[1]),
+                z[2].max(g[2]),
+                z[3].min(g[3]),
+            ];
+            z = [
+                z[0].min(b[0]),
+                z[1].max(b[1]),
+                z[2].min(b[2]),
+                z[3].max(b[3]),
+            ];
+        }
+        return widened(z);
     }
     let gb = grid.and_then(grid_bbox);
     // Without a grid, a margin of 4% around the cells; with one, its nodes' span.

@@ -23,8 +23,8 @@ pub enum Zoom {
     /// The grid's extent and the cells' (the whole domain of a run).
     #[default]
     Domain,
-    /// The tissue's bounding box with a margin of a tenth of its larger side (the whole
-    /// domain when there are no cells).
+    /// The tissue's bounding box with a margin of a tenth of its larger side, within the grid
+    /// (the whole domain when there are no cells).
     Tissue,
 }
 

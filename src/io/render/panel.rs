@@ -91,7 +91,7 @@ fn colour_bar(
     let font = (FONT, m.font(24.0)).into_font().color(&BLACK);
     let row = |v: f64| top + h - ((v - lo) / (hi - lo) * h as f64).round() as i32;
     // The ends first; a tick closer to an end than a label's height would overlap it.
-    let gap = m.px(30.0);
+    let gap = m.px(36.0);
     let mut labels = vec![(top + h, end_label(&f, lo)), (top, end_label(&f, hi))];
     labels.extend(
         t.iter()
