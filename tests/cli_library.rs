@@ -34,6 +34,7 @@ fn short_run(model: &str, out: &Path) -> RunArgs {
         timings: false,
         render: false,
         max_memory: None,
+        no_pictures: false,
     }
 }
 

@@ -53,6 +53,9 @@ pub struct RunArgs {
     /// machine and the process's limits allow].
     #[arg(long, value_name = "SIZE", value_parser = parse_size)]
     pub max_memory: Option<u64>,
+    /// Do not draw the first and last frame as pictures at the end.
+    #[arg(long)]
+    pub no_pictures: bool,
 }
 
 /// Runs `polymorph run` inside its own worker pool; returns the exit code.
@@ -100,6 +103,7 @@ fn run_in_pool(args: &RunArgs) -> i32 {
         render: args.render,
         held: false,
         max_memory: args.max_memory,
+        pictures: !args.no_pictures,
     };
     execute(&request, &how)
 }
@@ -166,6 +170,8 @@ pub struct Execution {
     pub held: bool,
     /// `--max-memory`, in bytes.
     pub max_memory: Option<u64>,
+    /// Draw the first and last frame at the end.
+    pub pictures: bool,
 }
 
 /// Runs `request` (inside the worker pool) and returns the exit code.
@@ -342,18 +348,19 @@ impl<'a> Reporter<'a> {
     }
 
     fn frame(&mut self, e: &Engine, k: u64) -> std::io::Result<()> {
-        let rate =
-            (e.step - self.start_step) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-        let line = format!(
-            "t = {:.4}  cells {}  {:.0} steps/s",
+        let line = super::progress::progress_line(
             e.time,
             e.tissue.cell_count(),
-            rate
+            e.step - self.start_step,
+            self.started.elapsed(),
         );
         match &self.bar {
             Some(b) => {
-                b.set_position(k);
+                // Both, then one draw: each setter draws only when its rate limit allows, so
+                // the one set second would show a frame late.
                 b.set_message(line);
+                b.set_position(k);
+                b.force_draw();
             }
             None if self.lines => sayln!("frame {k}/{}  {line}", self.frames),
             None => {}
@@ -424,6 +431,13 @@ fn finished(engine: &Engine, result: Result<(), RunError>, how: &Execution, end:
                     sayln!("  {stage:<10} {:>9.3} s", d.as_secs_f64());
                 }
             }
+            let end = super::pictures::EndOfRun {
+                pictures: how.pictures,
+                rendered: how.render,
+                report: !how.quiet,
+                timings: how.timings,
+            };
+            super::pictures::end_of_run(engine, dir, end);
             exit::OK
         }
         Err(RunError::Numerical(e)) => {
@@ -537,6 +551,8 @@ fn render_written_frame(dir: &Path, e: &Engine, k: u64) -> std::io::Result<()> {
         domain: Some([d.x0, d.x1, d.y0, d.y1]),
         same_scales_for_all_frames: false,
         type_names: e.ir.cell_types.clone(),
+        type_colours: e.ir.cell_type_colours.clone(),
+        title: Some(e.ir.name.clone()),
         ..RenderOptions::default()
     };
     render_frame(

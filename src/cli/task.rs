@@ -37,6 +37,8 @@ pub fn sweep_task(args: &SweepTaskArgs) -> i32 {
             // run_task holds the run folder's lock while it runs the run.
             held: true,
             max_memory: None,
+            // A sweep's runs are many: `polymorph render` draws the ones wanted.
+            pictures: false,
         };
         match pool(Some(job.threads)) {
             Ok(p) => p.install(|| execute(&job.request, &how)),

@@ -106,6 +106,8 @@ pub(super) struct Checker<'a> {
     /// cell rule reading the coefficient evaluates in place (no step's lag behind the cell).
     pub(super) kinetic_expr: Vec<Option<Handle>>,
     pub(super) cell_types: Vec<String>,
+    /// The colour each cell type names for pictures (`None`: the palette's).
+    pub(super) cell_type_colours: Vec<Option<[u8; 3]>>,
     pub(super) cell_attr_names: Vec<String>,
     pub(super) state_names: Vec<String>,
     /// While lowering a state's initial value: states have no value yet.
@@ -164,6 +166,7 @@ impl<'a> Checker<'a> {
             kinetic_uniform: Vec::new(),
             kinetic_expr: Vec::new(),
             cell_types: Vec::new(),
+            cell_type_colours: Vec::new(),
             cell_attr_names: Vec::new(),
             state_names: Vec::new(),
             no_states: false,
