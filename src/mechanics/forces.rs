@@ -140,16 +140,18 @@ pub fn cell_forces(
             let b0 = l0 * l1 + e0x * e1x + e0y * e1y;
             let b1 = l1 * l2 + e1x * e2x + e1y * e2y;
             let b2 = l2 * l3 + e2x * e3x + e2y * e3y;
-            let a0_ = (e0x * e1y - e0y * e1x) / b0;
-            let a1 = (e1x * e2y - e1y * e2x) / b1;
-            let a2 = (e2x * e3y - e2y * e3x) / b2;
-            let c0 = a0_ / ((l0 + l1) * b0);
-            let c1 = a1 / ((l1 + l2) * b1);
-            let c2 = a2 / ((l2 + l3) * b2);
-            // rot(e0) - a0 e0, n - a1 (e1 - e2), rot(e3) + a2 e3
-            let bx =
-                c0 * (-e0y - a0_ * e0x) - c1 * (nx - a1 * (e1x - e2x)) + c2 * (-e3y + a2 * e3x);
-            let by = c0 * (e0x - a0_ * e0y) - c1 * (ny - a1 * (e1y - e2y)) + c2 * (e3x + a2 * e3y);
+            // a_m = tan of half the turning angle at vertex i - 1, i, i + 1.
+            let tan_prev = (e0x * e1y - e0y * e1x) / b0;
+            let tan_here = (e1x * e2y - e1y * e2x) / b1;
+            let tan_next = (e2x * e3y - e2y * e3x) / b2;
+            let w_prev = tan_prev / ((l0 + l1) * b0);
+            let w_here = tan_here / ((l1 + l2) * b1);
+            let w_next = tan_next / ((l2 + l3) * b2);
+            // rot(e0) - a_0 e0, n - a_1 (e1 - e2), rot(e3) + a_2 e3
+            let bx = w_prev * (-e0y - tan_prev * e0x) - w_here * (nx - tan_here * (e1x - e2x))
+                + w_next * (-e3y + tan_next * e3x);
+            let by = w_prev * (e0x - tan_prev * e0y) - w_here * (ny - tan_here * (e1y - e2y))
+                + w_next * (e3x + tan_next * e3y);
             fx -= 8.0 * kb * bx;
             fy -= 8.0 * kb * by;
         }
