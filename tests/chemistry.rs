@@ -1062,53 +1062,96 @@ output {{ grid = [c] }}
     }
 }
 
-/// Max error against `exact` of the model above at t = 0.8 with `scheme` and `steps` steps.
-fn implicit_dirichlet_error(scheme: &str, steps: usize) -> f64 {
-    let exact = |t: f64, x: f64, y: f64| 1.0 + 2.0 * t + 0.5 * (x * x + y * y);
-    let dt = 0.8 / steps as f64;
+/// The time and field after `steps` steps to `t_end` of dc/dt = lap c on the unit square
+/// from `initial`, with the values `boundary` (an expression of x, y, t) on every side,
+/// with `scheme` (and `numerics`, more settings).
+fn dirichlet_run(
+    scheme: &str,
+    numerics: &str,
+    [initial, boundary]: [&str; 2],
+    t_end: f64,
+    steps: usize,
+) -> (f64, Vec<f64>) {
+    let dt = t_end / steps as f64;
     let mut e = engine(&format!(
-        "model exact
+        "model moving
 time {{ dt = {dt}; steps = {steps}; frames = 1 }}
 domain {{ x = 0 .. 1; y = 0 .. 1; dx = 0.125 }}
 species c {{
   diffusivity = 1
-  initial = 1 + 0.5 * (x * x + y * y)
-  boundary all = dirichlet(1 + 2 * t + 0.5 * (x * x + y * y))
+  initial = {initial}
+  boundary all = dirichlet({boundary})
 }}
 output {{ grid = [c] }}
-numerics {{ diffusion = {scheme} }}"
+numerics {{ diffusion = {scheme}; {numerics} }}"
     ));
     for _ in 0..steps {
         e.advance().unwrap();
     }
-    let ch = chem(&e);
-    let g = *ch.grid();
-    let mut worst: f64 = 0.0;
-    for j in 0..g.ny {
-        for i in 0..g.nx {
-            let err = ch.concentration(0)[g.index(i, j)] - exact(e.time, g.x(i), g.y(j));
-            worst = worst.max(err.abs());
-        }
-    }
-    worst
+    (e.time, chem(&e).concentration(0).to_vec())
 }
 
-/// The implicit sweeps hold the Dirichlet nodes at the step's start value while they solve
-/// for the step's end, so a time-dependent value costs them an error of about (dg/dt) dt:
-/// first order in time (ADI too, which is second order with constant values), and the error
-/// halves with dt. The same solution as above, at t = 0.8.
+/// c = 1 + 2 t + (x^2 + y^2) / 2 solves dc/dt = lap c, and every scheme's discrete solution
+/// is exact for it (the Laplacian of the quadratic is exact, and each stage of every scheme
+/// is exact for a solution linear in t) if, and only if, each sweep holds the right boundary
+/// values: the step's end values for the implicit sweeps, Peaceman-Rachford's intermediate
+/// values for ADI's first sweep. With the start values (the old treatment) ADI was off by
+/// about (dg/dt) dt. LOD, which holds the end values in both sweeps, is first order there
+/// (its intermediate is not a state: see the next test).
+const QUADRATIC: [&str; 2] = [
+    "1 + 0.5 * (x * x + y * y)",
+    "1 + 2 * t + 0.5 * (x * x + y * y)",
+];
+
 #[test]
-fn time_dependent_dirichlet_is_first_order_for_the_implicit_schemes() {
-    let steps = [16usize, 32, 64, 128];
-    let h: Vec<f64> = steps.iter().map(|&n| 0.8 / n as f64).collect();
-    for scheme in ["lod", "adi"] {
-        let err: Vec<f64> = steps
+fn time_dependent_dirichlet_is_exact_for_adi() {
+    let exact = |t: f64, x: f64, y: f64| 1.0 + 2.0 * t + 0.5 * (x * x + y * y);
+    let g = Grid::new(9, 9, 0.0, 0.0, 0.125, 0.125).unwrap();
+    for numerics in [
+        "",
+        "chemistry_dt = 0.01",
+        "reaction = exponential",
+        "substep = on",
+    ] {
+        for steps in [5, 20] {
+            let (t, c) = dirichlet_run("adi", numerics, QUADRATIC, 0.8, steps);
+            let mut worst: f64 = 0.0;
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    worst = worst.max((c[g.index(i, j)] - exact(t, g.x(i), g.y(j))).abs());
+                }
+            }
+            assert!(
+                worst < 1e-12,
+                "`{numerics}`, {steps} steps: off by {worst:e} at t = {t}"
+            );
+        }
+    }
+}
+
+/// A solution that is no polynomial: c = 1 + e^{-2 k^2 t} cos(k x) cos(k y) (k = pi/2) with
+/// its time-dependent values on every side. On a fixed grid the differences between runs
+/// of dt, dt/2, dt/4, ... shrink as dt^p (the space error cancels): ADI keeps its second
+/// order, LOD its first, with boundary values that change in time (the old treatment made
+/// both first order).
+#[test]
+fn time_dependent_dirichlet_keeps_the_order_of_the_implicit_schemes() {
+    let solution = [
+        "1 + cos(pi / 2 * x) * cos(pi / 2 * y)",
+        "1 + exp(-0.5 * pi * pi * t) * cos(pi / 2 * x) * cos(pi / 2 * y)",
+    ];
+    let steps = [32usize, 64, 128, 256, 512];
+    let h: Vec<f64> = steps[..4].iter().map(|&n| 0.5 / n as f64).collect();
+    for (scheme, want) in [("adi", 1.8..=2.2), ("lod", 0.9..=1.1)] {
+        let runs: Vec<Vec<f64>> = steps
             .iter()
-            .map(|&n| implicit_dirichlet_error(scheme, n))
+            .map(|&n| dirichlet_run(scheme, "", solution, 0.5, n).1)
             .collect();
-        let p = order(&h, &err);
-        assert!((0.9..1.25).contains(&p), "{scheme}: order {p} from {err:?}");
-        // About one step's change of the boundary value (dg/dt = 2), not more.
-        assert!(err[3] < 2.0 * 2.0 * h[3], "{scheme}: {err:?}");
+        let diffs: Vec<f64> = runs
+            .windows(2)
+            .map(|w| max_abs_diff(&w[0], &w[1]))
+            .collect();
+        let p = order(&h, &diffs);
+        assert!(want.contains(&p), "{scheme}: order {p} from {diffs:?}");
     }
 }

@@ -104,6 +104,10 @@ pub enum InputError {
         got: usize,
         len: usize,
     },
+    #[error(
+        "species {species}: end-of-step values given for its {side} side, which is not Dirichlet"
+    )]
+    EndNotDirichlet { species: usize, side: &'static str },
     #[error("species {species} is advected but no velocity field was given")]
     NoVelocity { species: usize },
     #[error("velocity {name} has {got} values, the grid has {nodes} nodes")]

@@ -7,7 +7,6 @@
 //! results do not depend on the thread count.
 
 use super::operator::{Line, Operator};
-use crate::ir::model::Side;
 use rayon::prelude::*;
 
 /// Columns per task in the y sweeps.
@@ -27,11 +26,17 @@ fn row(l: Line, theta: f64, rhs: f64) -> (f64, f64, f64, f64) {
 /// A Dirichlet end node: the identity row.
 const FIXED: (f64, f64, f64) = (0.0, 1.0, 0.0);
 
-pub(crate) fn solve_x(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
+/// The x sweep; `west` and `east` are the values of the Dirichlet end nodes (`None`: that
+/// side is not Dirichlet).
+pub(crate) fn solve_x(
+    op: &Operator,
+    theta: f64,
+    rhs: &[f64],
+    out: &mut [f64],
+    [west, east]: [Option<&[f64]>; 2],
+) {
     let g = op.grid;
     let nx = g.nx;
-    let west = op.dirichlet(Side::West);
-    let east = op.dirichlet(Side::East);
     out.par_chunks_mut(nx)
         .enumerate()
         .for_each_init(Vec::new, |cp: &mut Vec<f64>, (j, u)| {
@@ -57,12 +62,18 @@ pub(crate) fn solve_x(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
         });
 }
 
-pub(crate) fn solve_y(op: &Operator, theta: f64, rhs: &[f64], out: &mut [f64]) {
+/// The y sweep; `south` and `north` are the values of the Dirichlet end nodes (`None`: that
+/// side is not Dirichlet).
+pub(crate) fn solve_y(
+    op: &Operator,
+    theta: f64,
+    rhs: &[f64],
+    out: &mut [f64],
+    [south, north]: [Option<&[f64]>; 2],
+) {
     let g = op.grid;
     let (nx, ny) = (g.nx, g.ny);
     assert!(rhs.len() == nx * ny && out.len() == nx * ny);
-    let south = op.dirichlet(Side::South);
-    let north = op.dirichlet(Side::North);
     // Each task's own columns: one run of at most COLUMN_BLOCK nodes in every row.
     let mut blocks: Vec<Vec<&mut [f64]>> = (0..nx.div_ceil(COLUMN_BLOCK))
         .map(|_| Vec::with_capacity(ny))

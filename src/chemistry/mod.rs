@@ -15,9 +15,11 @@
 //!
 //! The engine owns a [`Chemistry`], hands it the per-step inputs ([`StepInputs`]: borrowed
 //! diffusivities, decay rates, boundary values, velocities) and a [`Reactions`] implementation
-//! (the JIT node kernel), and calls [`Chemistry::step`] or [`Chemistry::advance`].
+//! (the JIT node kernel), and calls [`Chemistry::step`] or [`Chemistry::advance`] ([`Chemistry::step_to`] when Dirichlet
+//! values change during the step).
 
 pub mod advection;
+mod dirichlet;
 mod error;
 mod explicit;
 mod grid;
@@ -27,6 +29,7 @@ mod operator;
 mod solver;
 pub mod stability;
 
+pub use dirichlet::SideValues;
 pub use error::{ChemistryError, InputError};
 pub use grid::{Grid, NodeValues, max_of};
 pub use inputs::{BoundaryCondition, Reactions, Schemes, SpeciesInputs, StepInputs, Velocity};

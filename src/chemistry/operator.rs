@@ -147,11 +147,18 @@ impl<'a> Operator<'a> {
         l.lo * (cs - c[p]) + l.up * (cn - c[p]) + l.src
     }
 
-    pub fn dirichlet(&self, side: Side) -> Option<&'a [f64]> {
-        match self.bc[side as usize] {
-            BoundaryCondition::Dirichlet(v) => Some(v),
-            _ => None,
-        }
+    /// Ly at the nodes of column `i` of a field whose column `i` holds `col` (south to
+    /// north), as [`Operator::apply_y`] computes it.
+    pub fn line_y(&self, i: usize, col: &[f64]) -> Vec<f64> {
+        let ny = self.grid.ny;
+        (0..ny)
+            .map(|j| {
+                let l = self.y(i, j);
+                let cs = if j > 0 { col[j - 1] } else { 0.0 };
+                let cn = if j + 1 < ny { col[j + 1] } else { 0.0 };
+                l.lo * (cs - col[j]) + l.up * (cn - col[j]) + l.src
+            })
+            .collect()
     }
 }
 

@@ -1,8 +1,9 @@
 //! The grid solver's state and its time step: the order of the passes of each scheme.
 
+use super::dirichlet::{self, Ends, SideValues};
 use super::error::{ChemistryError, Coefficient, InputError, StabilityError};
 use super::grid::{Grid, NodeValues};
-use super::inputs::{BoundaryCondition, Reactions, Schemes, StepInputs};
+use super::inputs::{BoundaryCondition, Reactions, Schemes, SpeciesInputs, StepInputs};
 use super::stability::{self, SpeciesBounds};
 use super::{explicit, implicit, operator};
 use crate::ir::model::{DiffusionScheme, ReactionScheme, Side};
@@ -160,7 +161,7 @@ impl Chemistry {
         Ok(())
     }
 
-    /// One step of length dt with the configured schemes.
+    /// One step of length dt with the configured schemes, the Dirichlet values holding.
     ///
     /// Explicit: c += dt (L c + A c + R) at once (the seed's scheme). LOD and ADI: reactions
     /// and advection explicitly from c, then the implicit diffusion sweeps (Lie splitting).
@@ -173,43 +174,79 @@ impl Chemistry {
         inputs: &StepInputs,
         reactions: Option<&dyn Reactions>,
     ) -> Result<(), ChemistryError> {
+        self.step_to(dt, inputs, None, reactions)
+    }
+
+    /// [`Chemistry::step`] over which the Dirichlet values move from those of `inputs` (at
+    /// the step's start) to `end` (at its end; per species, [`SideValues`]). The explicit
+    /// scheme reads the start values; the implicit sweeps solve with the end values, ADI's
+    /// intermediate stage with its own (see `dirichlet.rs`), so that both keep their order in
+    /// time. The field ends with the end values.
+    pub fn step_to(
+        &mut self,
+        dt: f64,
+        inputs: &StepInputs,
+        end: Option<&[SideValues]>,
+        reactions: Option<&dyn Reactions>,
+    ) -> Result<(), ChemistryError> {
+        self.step_with(dt, inputs, end, reactions, false)
+    }
+
+    /// [`Chemistry::step_to`]; `startup`: a half step of ADI's start-up, whose LOD sweeps
+    /// hold the exact intermediate values (see `dirichlet.rs`), so that ADI stays exact for
+    /// solutions linear in t.
+    fn step_with(
+        &mut self,
+        dt: f64,
+        inputs: &StepInputs,
+        end: Option<&[SideValues]>,
+        reactions: Option<&dyn Reactions>,
+        startup: bool,
+    ) -> Result<(), ChemistryError> {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(InputError::Step { dt }.into());
         }
         self.validate(inputs)?;
+        if let Some(e) = end {
+            dirichlet::validate(&self.grid, &inputs.species, e)?;
+        }
         // The first ADI_STARTUP_STEPS steps from t = 0 (a function of the time alone, so a
         // resumed run takes the same steps).
         if self.schemes.diffusion == DiffusionScheme::Adi
             && self.time < (ADI_STARTUP_STEPS as f64 - 0.5) * dt
         {
-            return self.startup_step(dt, inputs, reactions);
+            return self.startup_step(dt, inputs, end, reactions);
         }
         for (s, sp) in inputs.species.iter().enumerate() {
             operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
         }
+        let ends: Vec<Ends> = (inputs.species.iter().enumerate())
+            .map(|(s, sp)| Ends::new(sp, end.map(|e| &e[s])))
+            .collect();
         let sources = reactions.is_some() || inputs.species.iter().any(|s| s.advected);
         match self.schemes.diffusion {
             DiffusionScheme::Explicit => {
                 self.explicit_pass(dt, inputs, reactions, true, true);
                 self.finish(inputs);
+                if end.is_some() {
+                    for (s, sp) in inputs.species.iter().enumerate() {
+                        operator::impose_dirichlet(
+                            &self.grid,
+                            &ends[s].at_end(sp),
+                            &mut self.conc[s],
+                        );
+                    }
+                }
             }
             // ADI with explicit reactions: the sources S = R + A c at t enter both half steps,
             // which keeps the steady state exact at any dt.
             DiffusionScheme::Adi if self.schemes.reaction == ReactionScheme::Explicit => {
-                let half = 0.5 * dt;
                 if sources {
-                    self.explicit_pass(half, inputs, reactions, false, false);
+                    self.explicit_pass(0.5 * dt, inputs, reactions, false, false);
                     std::mem::swap(&mut self.next, &mut self.sources);
                 }
                 for (s, sp) in inputs.species.iter().enumerate() {
-                    let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
-                    let extra = sources.then_some(&self.sources[s][..]);
-                    implicit::apply_y(&op, half, &self.conc[s], extra, &mut self.next[s]);
-                    implicit::solve_x(&op, half, &self.next[s], &mut self.conc[s]);
-                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
-                    implicit::apply_x(&op, half, &self.conc[s], extra, &mut self.next[s]);
-                    implicit::solve_y(&op, half, &self.next[s], &mut self.conc[s]);
-                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                    self.adi_sweeps(s, sp, &ends[s], dt, sources);
                 }
             }
             // LOD, and ADI with the exponential update: Lie splitting, the sources first.
@@ -220,20 +257,19 @@ impl Chemistry {
                 }
                 let adi = self.schemes.diffusion == DiffusionScheme::Adi;
                 for (s, sp) in inputs.species.iter().enumerate() {
-                    let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
                     if adi {
-                        let half = 0.5 * dt;
-                        implicit::apply_y(&op, half, &self.conc[s], None, &mut self.next[s]);
-                        implicit::solve_x(&op, half, &self.next[s], &mut self.conc[s]);
-                        operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
-                        implicit::apply_x(&op, half, &self.conc[s], None, &mut self.next[s]);
-                        implicit::solve_y(&op, half, &self.next[s], &mut self.conc[s]);
-                    } else {
-                        implicit::solve_x(&op, dt, &self.conc[s], &mut self.next[s]);
-                        operator::impose_dirichlet(&self.grid, sp, &mut self.next[s]);
-                        implicit::solve_y(&op, dt, &self.next[s], &mut self.conc[s]);
+                        self.adi_sweeps(s, sp, &ends[s], dt, false);
+                        continue;
                     }
-                    operator::impose_dirichlet(&self.grid, sp, &mut self.conc[s]);
+                    let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
+                    let at_end = ends[s].at_end(sp);
+                    let [west, east] = ends[s].lod_intermediate(&op, dt, startup);
+                    let x_ends = [west.as_deref(), east.as_deref()];
+                    implicit::solve_x(&op, dt, &self.conc[s], &mut self.next[s], x_ends);
+                    operator::impose_dirichlet(&self.grid, &at_end, &mut self.next[s]);
+                    let y_ends = ends[s].end_of(Side::South, Side::North);
+                    implicit::solve_y(&op, dt, &self.next[s], &mut self.conc[s], y_ends);
+                    operator::impose_dirichlet(&self.grid, &at_end, &mut self.conc[s]);
                 }
             }
         }
@@ -241,7 +277,26 @@ impl Chemistry {
         Ok(())
     }
 
-    /// Rannacher's start-up for ADI: a step from t = 0 as two LOD steps of dt/2.
+    /// Peaceman-Rachford's two half steps of species `s` (with the half-step sources of
+    /// `self.sources` in both if `sources`). The x sweep's Dirichlet rows hold the
+    /// intermediate values; its south and north rows are not read by the y sweep, whose
+    /// Dirichlet rows fix them.
+    fn adi_sweeps(&mut self, s: usize, sp: &SpeciesInputs, ends: &Ends, dt: f64, sources: bool) {
+        let half = 0.5 * dt;
+        let op = operator::Operator::new(&self.grid, sp, self.schemes.form);
+        let extra = sources.then_some(&self.sources[s][..]);
+        let [west, east] = ends.adi_intermediate(&op, half);
+        let x_ends = [west.as_deref(), east.as_deref()];
+        implicit::apply_y(&op, half, &self.conc[s], extra, &mut self.next[s]);
+        implicit::solve_x(&op, half, &self.next[s], &mut self.conc[s], x_ends);
+        implicit::apply_x(&op, half, &self.conc[s], extra, &mut self.next[s]);
+        let y_ends = ends.end_of(Side::South, Side::North);
+        implicit::solve_y(&op, half, &self.next[s], &mut self.conc[s], y_ends);
+        operator::impose_dirichlet(&self.grid, &ends.at_end(sp), &mut self.conc[s]);
+    }
+
+    /// Rannacher's start-up for ADI: a step from t = 0 as two LOD steps of dt/2 (the
+    /// Dirichlet values at the middle linearly between start and end).
     ///
     /// Peaceman-Rachford damps the grid's highest modes by (1 - a/2)/(1 + a/2) per step,
     /// about -1 at a large diffusion number a, so a jump in the initial data (a Dirichlet wall
@@ -253,20 +308,51 @@ impl Chemistry {
         &mut self,
         dt: f64,
         inputs: &StepInputs,
+        end: Option<&[SideValues]>,
         reactions: Option<&dyn Reactions>,
     ) -> Result<(), ChemistryError> {
         let t0 = self.time;
         let schemes = self.schemes;
         self.schemes.diffusion = DiffusionScheme::Lod;
         let half = 0.5 * dt;
-        let mut done = self.step(half, inputs, reactions);
-        if done.is_ok() {
-            self.time = t0 + half;
-            done = self.step(half, inputs, reactions);
-        }
+        let done = match end {
+            None => self.step(half, inputs, reactions).and_then(|()| {
+                self.time = t0 + half;
+                self.step(half, inputs, reactions)
+            }),
+            Some(end) => self.startup_halves(half, inputs, end, reactions, t0),
+        };
         self.schemes = schemes;
         self.time = t0 + dt;
         done
+    }
+
+    /// The start-up's two half steps when the Dirichlet values move: to the middle values,
+    /// then from them to the end.
+    fn startup_halves(
+        &mut self,
+        half: f64,
+        inputs: &StepInputs,
+        end: &[SideValues],
+        reactions: Option<&dyn Reactions>,
+        t0: f64,
+    ) -> Result<(), ChemistryError> {
+        let mids: Vec<[Option<Vec<f64>>; 4]> = (inputs.species.iter().enumerate())
+            .map(|(s, sp)| Ends::new(sp, Some(&end[s])).midpoint())
+            .collect();
+        let mid_values: Vec<SideValues> = mids
+            .iter()
+            .map(|m| std::array::from_fn(|k| m[k].as_deref()))
+            .collect();
+        self.step_with(half, inputs, Some(&mid_values), reactions, true)?;
+        self.time = t0 + half;
+        let at_mid = StepInputs {
+            species: (inputs.species.iter().zip(&mid_values))
+                .map(|(sp, m)| Ends::new(sp, Some(m)).at_end(sp))
+                .collect(),
+            velocity: inputs.velocity,
+        };
+        self.step_with(half, &at_mid, Some(end), reactions, true)
     }
 
     /// Sets the nodes of every Dirichlet side to the given values (corners: the later side in

@@ -76,6 +76,8 @@ pub struct GridState {
     pub coupling: Option<Coupling>,
     pub nodes: NodeArrays,
     sides: SideValues,
+    /// The side values at the end of a chemistry step whose values change (see `chemistry`).
+    sides_end: SideValues,
     side_nodes: SideNodes,
     /// Whether the boundary values change with time or params (else computed once).
     sides_vary: bool,
@@ -211,11 +213,12 @@ impl GridState {
                     _ => Some(vec![0.0; grid.side_len(Side::ALL[k])]),
                 })
             })
-            .collect();
+            .collect::<SideValues>();
         Ok(GridState {
             chem,
             coupling,
             nodes,
+            sides_end: sides.clone(),
             sides,
             side_nodes: SideNodes::new(&grid),
             sides_vary,
@@ -522,6 +525,7 @@ impl GridState {
             chem,
             nodes,
             sides,
+            sides_end,
             side_nodes,
             sides_vary,
             substeps,
@@ -557,21 +561,26 @@ impl GridState {
             // The solver imposes the (constant) Dirichlet values at each step's start and end.
             chem.advance(interval, n, &inputs, reactions)?;
         } else {
-            // Each step sees the boundary values at its own start, and the field ends with
-            // the values at the interval's end t (what the frame and the gather show).
+            // Each step sees the boundary values at its start and at its end (the implicit
+            // schemes solve with the end values), and the field ends with the values at the
+            // interval's end t (what the frame and the gather show).
             drop(inputs);
             let h = interval / n as f64;
             for k in 0..n {
                 // Times from the interval's start, as `Chemistry::advance` counts them.
                 let tk = t0 + k as f64 * h;
-                if k > 0 {
-                    eval_sides(sides, side_nodes, ir, kernels, params, tk);
-                }
+                let end = if k + 1 == n {
+                    t
+                } else {
+                    t0 + (k + 1) as f64 * h
+                };
+                eval_sides(sides_end, side_nodes, ir, kernels, params, end);
                 chem.set_time(tk);
-                chem.step(h, &step_inputs(ir, nodes, sides), reactions)?;
+                let ends = dirichlet_values(ir, sides_end);
+                chem.step_to(h, &step_inputs(ir, nodes, sides), Some(&ends), reactions)?;
+                std::mem::swap(sides, sides_end);
             }
             chem.set_time(t0 + n as f64 * h);
-            eval_sides(sides, side_nodes, ir, kernels, params, t);
             chem.impose_dirichlet(&step_inputs(ir, nodes, sides))?;
         }
         if let Err(crate::chemistry::ChemistryError::NonFinite {
@@ -675,6 +684,23 @@ fn species_inputs<'a>(
                 _ => BoundaryCondition::ZeroFlux,
             }),
             advected: sp.advection && !nodes.vx.is_empty(),
+        })
+        .collect()
+}
+
+/// The values of every species' Dirichlet sides in `sides`.
+fn dirichlet_values<'a>(
+    ir: &ModelIr,
+    sides: &'a SideValues,
+) -> Vec<crate::chemistry::SideValues<'a>> {
+    ir.species
+        .iter()
+        .zip(sides)
+        .map(|(sp, v)| {
+            std::array::from_fn(|k| match (&sp.boundaries[k], &v[k]) {
+                (Boundary::Dirichlet(_), Some(v)) => Some(&v[..]),
+                _ => None,
+            })
         })
         .collect()
 }
