@@ -56,38 +56,13 @@ fn a_run_killed_mid_way_and_resumed_matches_a_straight_run() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(rows(&straight), 41);
 
+    // The kill lands wherever the run is when the test sees frame 21: retried (as the sweep
+    // tests do) when the test was descheduled past the window of frames 21-30.
     let killed = scratch("killed");
-    let mut child = bin()
-        .args([
-            "run",
-            sheet.to_str().unwrap(),
-            "-o",
-            killed.to_str().unwrap(),
-            "--quiet",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    // Frames 0..=21 written: 22 rows.
-    while rows(&killed) < 22 {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "the run is too slow"
-        );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "finished before the kill"
-        );
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    let at = rows(&killed);
-    assert!(
-        (22..=31).contains(&at),
-        "killed during frames 21-30, at {at} rows"
-    );
+    let at = (0..3)
+        .find_map(|_| kill_after_frame_21(&sheet, &killed))
+        .expect("three kills, none during frames 21-30");
+    assert!((22..=31).contains(&at), "killed at {at} rows");
     assert!(!killed.join("final.off").exists(), "killed before the end");
 
     let o = run(&["--resume", killed.to_str().unwrap(), "--quiet"]);
@@ -98,6 +73,38 @@ fn a_run_killed_mid_way_and_resumed_matches_a_straight_run() {
             "{f} differs after resuming"
         );
     }
+}
+
+/// Starts a run of `sheet` into `dir` and kills it (SIGKILL) once frames 0..=21 are
+/// written; the rows it had then, if that was during frames 21-30 (else `None`).
+fn kill_after_frame_21(sheet: &Path, dir: &Path) -> Option<usize> {
+    let _ = std::fs::remove_dir_all(dir);
+    let mut child = bin()
+        .args([
+            "run",
+            sheet.to_str().unwrap(),
+            "-o",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while rows(dir) < 22 {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the run is too slow"
+        );
+        if child.try_wait().unwrap().is_some() {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at = rows(dir);
+    (22..=31).contains(&at).then_some(at)
 }
 
 #[test]
@@ -287,7 +294,13 @@ fn bad_inputs_exit_with_their_codes() {
     );
 
     // Devices never end: a model or tissue file that is one is refused, not read forever.
-    if Path::new("/dev/zero").exists() {
+    if !Path::new("/dev/zero").exists() {
+        assert!(
+            std::env::var_os("POLYMORPH_CI").is_none(),
+            "CI has no /dev/zero: the device-file refusal is untested"
+        );
+        eprintln!("SKIPPED: no /dev/zero here, the device-file refusal is not tested");
+    } else {
         for m in [PathBuf::from("/dev/zero"), model("device_tissue.pm")] {
             let o = run(&[m.to_str().unwrap(), "-o", d.to_str().unwrap()]);
             assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
@@ -645,4 +658,43 @@ fn run_render_and_the_render_command_draw_every_frame() {
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.contains("nope") && e.contains("a, b, k"), "{e}");
+}
+
+/// A diffusivity given by an expression of the time, positive at the start (so `check`,
+/// which looks at the starting tissue, accepts it) and negative after t = 0.1: the run
+/// stops with exit 3 at the first step after that, naming the species and the cell, and
+/// keeps the frames before it.
+#[test]
+fn a_diffusivity_that_turns_negative_stops_the_run_with_exit_3() {
+    let d = scratch("negative-d");
+    std::fs::create_dir_all(&d).unwrap();
+    let m = d.join("negative.pm");
+    std::fs::write(
+        &m,
+        "model negative_d\n\
+         time { dt = 2e-4; end = 0.2; frames = 4 }\n\
+         domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }\n\
+         tissue { circle(radius: 1, vertices: 40) }\n\
+         species s { diffusivity { inside = 1 - 10 * t; outside = 1 } }\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = run(&[m.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    assert!(
+        e.contains("diffusivity of species `s`") && e.contains("cell 0"),
+        "{e}"
+    );
+    // D = 1 - 10 t is first negative at the first step after t = 0.1 (step 501 of 2e-4).
+    let t: f64 = e
+        .split("(t = ")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no time in {e}"));
+    assert!(t > 0.1 && t <= 0.1 + 3e-4, "stopped at t = {t}: {e}");
+    // The frames at t = 0 and 0.05 were written before it.
+    assert_eq!(rows(&out), 3, "{e}");
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -161,6 +161,7 @@ impl Engine {
         if e.plan.mechanics {
             // The coefficients given by expressions, which the first scatter reads.
             e.cell_rules(true);
+            e.check_diffusivities().map_err(SetupError::Numerical)?;
         }
         if e.plan.grid {
             let mut g = GridState::new(&e.ir, &e.plan, &e.kernels)?;
@@ -177,6 +178,7 @@ impl Engine {
             // Every rule is a constant (the plan has no per-step stage for them): set once
             // here; a division copies the values to both daughters.
             e.cell_rules(false);
+            e.check_diffusivities().map_err(SetupError::Numerical)?;
         }
         // Events due at t = 0 (`at 0`, a condition that already holds) fire before the
         // first step.
@@ -267,6 +269,7 @@ impl Engine {
             self.counters.cell_rules += 1;
             self.timers.rules += clock.elapsed();
             self.check_rules()?;
+            self.check_diffusivities()?;
         }
         Ok(())
     }
@@ -332,6 +335,31 @@ impl Engine {
                     birth_id: t.birth_id[p],
                     centroid: (cx, cy),
                     value: t.columns[*col][p],
+                }));
+            }
+        }
+        Ok(())
+    }
+
+    /// A diffusivity expression that turns negative in a cell stops the run there: diffusion
+    /// with D < 0 is ill-posed (every scheme blows up or is refused at the stability check).
+    fn check_diffusivities(&self) -> Result<(), NumericalFailure> {
+        let t = &self.tissue;
+        for (s, sp) in self.ir.species.iter().enumerate() {
+            if !matches!(sp.diffusivity.inside, CellValue::Expr(_)) {
+                continue;
+            }
+            let Some(col) = self.layout.rule(&sp.diffusivity.name) else {
+                continue;
+            };
+            if let Some(p) = t.columns[col].iter().position(|&d| d < 0.0) {
+                return Err(self.failed(Failure::Diffusivity {
+                    species: s,
+                    name: sp.name.clone(),
+                    cell: p,
+                    birth_id: t.birth_id[p],
+                    centroid: t.centroid(p),
+                    value: t.columns[col][p],
                 }));
             }
         }

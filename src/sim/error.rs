@@ -116,6 +116,15 @@ pub enum Failure {
         centroid: (f64, f64),
         value: f64,
     },
+    /// A diffusivity given by an expression that is negative in one cell.
+    Diffusivity {
+        species: usize,
+        name: String,
+        cell: usize,
+        birth_id: u64,
+        centroid: (f64, f64),
+        value: f64,
+    },
     /// A vertex's position or velocity; `vertex` counts within the cell.
     Vertex {
         quantity: VertexQuantity,
@@ -145,6 +154,7 @@ impl Failure {
             | Failure::Initial { value, .. }
             | Failure::Boundary { value, .. }
             | Failure::Rule { value, .. }
+            | Failure::Diffusivity { value, .. }
             | Failure::Vertex { value, .. } => Some(value),
             Failure::Edge { length, .. } => Some(length),
             Failure::Stage { .. } => None,
@@ -162,6 +172,7 @@ impl Failure {
                 side.name()
             ),
             Failure::Rule { rule, .. } => write!(f, "the rule value `{rule}`"),
+            Failure::Diffusivity { name, .. } => write!(f, "the diffusivity of species `{name}`"),
             Failure::Vertex { quantity, .. } => write!(f, "{}", quantity.name()),
             Failure::Edge { limit, .. } => write!(f, "an edge's length (more than {limit} x lmax)"),
             Failure::Stage { stage, error } => write!(f, "{} failed: {error};", stage.name()),
@@ -174,6 +185,12 @@ impl Failure {
             | Failure::Initial { node, .. }
             | Failure::Boundary { node, .. } => write!(f, "at {node}"),
             Failure::Rule {
+                cell,
+                birth_id,
+                centroid: (cx, cy),
+                ..
+            }
+            | Failure::Diffusivity {
                 cell,
                 birth_id,
                 centroid: (cx, cy),
