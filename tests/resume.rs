@@ -127,11 +127,44 @@ fn edit(dir: &Path, f: impl Fn(&Layout) -> (usize, u64)) {
     std::fs::write(&path, b).unwrap();
 }
 
+/// Every file of `dir` (names and bytes, sorted by name).
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut v: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let b = std::fs::read(&p).unwrap();
+            (p, b)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Resuming a run that has finished has nothing left to run: it succeeds, reports the run's
+/// end, and leaves every output as it was (no frame, summary row, checkpoint or final tissue
+/// changed). run.json, the manifest, is rewritten (its timings): not compared.
 #[test]
 fn an_intact_checkpoint_resumes() {
     let d = finished("intact", &[]);
+    let before = contents(&d);
     let o = resume(&d);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let said = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    assert!(o.status.success(), "{said}");
+    // `finished` runs 0.02 at dt = 1e-4.
+    assert!(said.contains("200 steps to t = 0.02"), "{said}");
+    let after = contents(&d);
+    assert_eq!(
+        before.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        after.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        "the files of the folder changed"
+    );
+    for ((name, a), (_, b)) in before.iter().zip(&after) {
+        if name.file_name().is_some_and(|n| n != "run.json") {
+            assert!(a == b, "{} was rewritten", name.display());
+        }
+    }
 }
 
 #[test]
