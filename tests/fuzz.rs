@@ -109,12 +109,20 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 /// Runs the checker and asserts what users rely on, whatever the input.
 fn check_robust(src: &str) {
     let path = model_dir().join("fuzz.pm");
-    let start = Instant::now();
-    let checked = check_source(src, &path, &Options::default());
+    // The checker is fast on any input (no hang, no blow-up): 5 s is far beyond its
+    // milliseconds, and a slow check is timed again so that a descheduled test is no failure.
+    let timed = || {
+        let start = Instant::now();
+        let checked = check_source(src, &path, &Options::default());
+        (checked, start.elapsed())
+    };
+    let (mut checked, mut took) = timed();
+    if took >= Duration::from_secs(5) {
+        (checked, took) = timed();
+    }
     assert!(
-        start.elapsed() < Duration::from_secs(5),
-        "the checker took {:?}",
-        start.elapsed()
+        took < Duration::from_secs(5),
+        "the checker took {took:?}, twice"
     );
     for d in checked.diagnostics.iter().filter(|d| d.is_error()) {
         let label = d
@@ -222,4 +230,104 @@ fn deep_nesting_is_refused_not_overflowed() {
     let checked = check_source(&src, Path::new("deep.pm"), &Options::default());
     assert!(checked.has_errors());
     assert_eq!(checked.diagnostics[0].code, "pm::syntax");
+}
+
+/// splitmix64: reproducible draws for the engine fuzz (a failure names its seed).
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Address space a fuzzed run may use: a model that asks for more must be refused with an
+/// error, not end in an allocation abort.
+const FUZZ_MEMORY_KB: u64 = 4 << 20;
+
+/// Models that check, run by the engine fuzz (well under a minute).
+const FUZZ_MODELS: usize = 100;
+
+/// Steps each fuzzed model runs.
+const FUZZ_STEPS: f64 = 300.0;
+
+/// The engine on generated models: mutations of the bundled examples (as above, from fixed
+/// seeds) that pass the checker are run for FUZZ_STEPS steps by the binary, in a child
+/// process under an address-space limit (`ulimit -v`, setrlimit RLIMIT_AS). A model that
+/// checks must run, or stop with a clear error: exit 0, 1 or 3, never a panic (101) or an
+/// abort (a signal).
+#[test]
+fn models_that_check_run_without_a_panic_or_an_abort() {
+    let ex = examples();
+    let dir = std::env::temp_dir().join(format!("pm-engine-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mut ran, mut seed) = (0, 0u64);
+    let mut failures = Vec::new();
+    let mut codes = std::collections::BTreeMap::new();
+    while ran < FUZZ_MODELS && seed < 20 * FUZZ_MODELS as u64 {
+        seed += 1;
+        let mut state = seed;
+        let which = splitmix(&mut state) as usize % ex.len();
+        let count = 1 + splitmix(&mut state) % 3;
+        let muts: Vec<Mutation> = (0..count)
+            .map(|_| {
+                let (a, b) = (splitmix(&mut state) as usize, splitmix(&mut state) as usize);
+                match splitmix(&mut state) % 4 {
+                    0 => Mutation::Delete(a),
+                    1 => Mutation::Duplicate(a),
+                    2 => Mutation::SwapNames(a, b),
+                    _ => Mutation::InsertByte(a, b as u8),
+                }
+            })
+            .collect();
+        let src = mutate(&ex[which], &muts);
+        let path = model_dir().join("fuzz.pm");
+        let checked = check_source(&src, &path, &Options::default());
+        if checked.has_errors() {
+            continue;
+        }
+        let Some(ir) = checked.ir else { continue };
+        ran += 1;
+        let file = dir.join(format!("model-{seed}.pm"));
+        std::fs::write(&file, &src).unwrap();
+        let end = (FUZZ_STEPS * ir.time.dt).min(ir.time.end);
+        let out = dir.join(format!("out-{seed}"));
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("ulimit -v {FUZZ_MEMORY_KB} && exec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_polymorph"))
+            .arg("run")
+            .arg(&file)
+            .args(["-o", out.to_str().unwrap(), "--quiet", "--frames", "1"])
+            .args(["--end", &format!("{end:e}")])
+            .output()
+            .expect("the binary runs");
+        let code = o.status.code();
+        *codes.entry(code).or_insert(0) += 1;
+        if !matches!(code, Some(0 | 1 | 3)) {
+            let err = String::from_utf8_lossy(&o.stderr);
+            let tail: String = err.lines().rev().take(6).collect::<Vec<_>>().join(" | ");
+            failures.push(format!(
+                "seed {seed} (example {which}, {muts:?}): {:?}: {tail}",
+                o.status
+            ));
+        } else {
+            let _ = std::fs::remove_file(&file);
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    eprintln!("{ran} models that check, by exit code: {codes:?}");
+    assert!(ran >= FUZZ_MODELS, "only {ran} mutated models checked");
+    assert!(
+        codes.get(&Some(0)).is_some_and(|&n| 2 * n >= ran),
+        "most models that check must run to the end: {codes:?}"
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {ran} models that check did not run cleanly (kept in {}):\n{}",
+        failures.len(),
+        dir.display(),
+        failures.join("\n")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
