@@ -1,5 +1,5 @@
 // The seed program's default scene (PolyMorph, Mueller & Vetter 2025): one cell grows into a
-// tissue (29 cells at t = 10 with the default seed, 29 to 49 over seeds 1 to 6: docs/models.md)
+// tissue (32 cells at t = 10 with the default seed, 32 to 39 over seeds 1 to 6: docs/models.md)
 // while two morphogens diffuse, decay, and steer it.
 model morphogen_growth
 

@@ -73,7 +73,11 @@ fn resume(dir: &Path) -> Output {
 /// Refused as invalid input: exit 1, the message, and what to do.
 fn assert_refused(o: &Output, says: &str) {
     let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "wanted a refusal for `{says}`: {e}"
+    );
     assert!(e.contains("error: cannot resume"), "{e}");
     assert!(e.contains(says), "wanted `{says}` in: {e}");
     assert!(e.contains("help:"), "{e}");
@@ -89,6 +93,7 @@ struct Layout {
     y: usize,
     vx: usize,
     rest: usize,
+    offsets: usize,
     cell_type: usize,
     next_birth_id: usize,
 }
@@ -110,6 +115,7 @@ fn layout(b: &[u8]) -> Layout {
         arrays.push(at + 8);
         at += 8 + 8 * u(at); // x, y, vx, vy, rest, target_area, birth_time
     }
+    let offsets = at + 8;
     at += 8 + 8 * u(at); // offsets
     at += 8 + 8 * u(at); // phase
     let cell_type = at + 8;
@@ -125,6 +131,7 @@ fn layout(b: &[u8]) -> Layout {
         y: arrays[1],
         vx: arrays[2],
         rest: arrays[4],
+        offsets,
         cell_type,
         next_birth_id: at,
     }
@@ -159,7 +166,8 @@ fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 
 /// Resuming a run that has finished has nothing left to run: it succeeds, reports the run's
 /// end, and leaves every output as it was (no frame, summary row, checkpoint or final tissue
-/// changed). run.json, the manifest, is rewritten (its timings): not compared.
+/// changed). run.json, the manifest, is rewritten (its timings), and the folder's lock holds
+/// the resuming process's id: not compared.
 #[test]
 fn an_intact_checkpoint_resumes() {
     let d = finished("intact", &[]);
@@ -167,8 +175,12 @@ fn an_intact_checkpoint_resumes() {
     let o = resume(&d);
     let said = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
     assert!(o.status.success(), "{said}");
-    // `finished` runs 0.02 at dt = 1e-4.
-    assert!(said.contains("200 steps to t = 0.02"), "{said}");
+    // `finished` runs 0.02 at dt = 1e-4 and leaves its checkpoint at the last frame.
+    assert!(
+        said.contains("resumed from frame 4 (t = 0.02): 0 steps to t = 0.02")
+            && said.contains("(200 steps in all)"),
+        "{said}"
+    );
     let after = contents(&d);
     assert_eq!(
         before.iter().map(|f| &f.0).collect::<Vec<_>>(),
@@ -176,7 +188,11 @@ fn an_intact_checkpoint_resumes() {
         "the files of the folder changed"
     );
     for ((name, a), (_, b)) in before.iter().zip(&after) {
-        if name.file_name().is_some_and(|n| n != "run.json") {
+        // run.json records the resume; `.lock` holds the pid of whoever holds the folder.
+        if name
+            .file_name()
+            .is_some_and(|n| n != "run.json" && n != ".lock")
+        {
             assert!(a == b, "{} was rewritten", name.display());
         }
     }
@@ -352,15 +368,17 @@ fn forged_checkpoints_with_a_valid_checksum_are_refused() {
             |_, l| vec![(l.next_birth_id, u64::MAX)],
             "next birth id 18446744073709551615",
         ),
-        // Vertices 0 and 1 of cell 0 swapped: its outline crosses itself.
+        // Vertex 0 of cell 0 swapped with the one half way round: its outline crosses itself.
         (
             |b, l| {
                 let (x, y) = (l.x, l.y);
+                // Cell 0's vertices are 0 .. offsets[1].
+                let half = 8 * (u64_at(b, l.offsets + 8) as usize / 2);
                 vec![
-                    (x, u64_at(b, x + 8)),
-                    (x + 8, u64_at(b, x)),
-                    (y, u64_at(b, y + 8)),
-                    (y + 8, u64_at(b, y)),
+                    (x, u64_at(b, x + half)),
+                    (x + half, u64_at(b, x)),
+                    (y, u64_at(b, y + half)),
+                    (y + half, u64_at(b, y)),
                 ]
             },
             "cell 0 is not a simple counter-clockwise polygon (edges",

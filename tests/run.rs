@@ -142,7 +142,7 @@ fn a_scene_without_species_runs_no_grid_code() {
 }
 
 #[test]
-fn a_non_empty_folder_needs_force_and_force_keeps_other_files() {
+fn a_non_empty_folder_needs_force_and_force_never_deletes_what_no_run_wrote() {
     let d = scratch("nonempty");
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("notes.txt"), "mine").unwrap();
@@ -162,14 +162,27 @@ fn a_non_empty_folder_needs_force_and_force_keeps_other_files() {
         e.contains("is not empty") && e.contains("--force") && e.contains("--resume"),
         "{e}"
     );
+    // No run.json: nothing proves a run wrote these files, so --force deletes nothing.
     let o = run(&[&args[..], &["--force"]].concat());
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains("it has no run.json"), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(d.join("notes.txt")).unwrap(),
         "mine"
     );
+    // In a folder of its own, the run keeps the frame spacing.
+    let own = scratch("own");
+    let o = run(&[
+        m.to_str().unwrap(),
+        "-o",
+        own.to_str().unwrap(),
+        "--end",
+        "0.01",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
-        rows(&d),
+        rows(&own),
         3,
         "--end 0.01 keeps the frame spacing: frames at 0, 0.005, 0.01"
     );
@@ -354,10 +367,10 @@ fn a_mechanical_blow_up_stops_with_exit_3_instead_of_remeshing_without_end() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(3));
     let e = stderr(&o);
+    // The vertex is flung out of the domain in the same step its edge blows up: that check
+    // comes first.
     assert!(
-        e.contains("an edge's length (more than 100 x lmax) is ")
-            && e.contains("e291 at step 2")
-            && e.contains("cell 0"),
+        e.contains("left the domain at step 2") && e.contains("e292") && e.contains("cell 0"),
         "{e}"
     );
 }
@@ -426,7 +439,7 @@ fn cells_the_mechanics_removes_are_reported() {
     assert_eq!(o.status.code(), Some(0));
     let e = stderr(&o);
     assert!(
-        e.contains("cell(s) were removed for an area below min_area = 0"),
+        e.contains("cell(s) were removed for an area below min_area = 0.1"),
         "{e}"
     );
     // The model's cells shrink: the note does not call it a blow-up outright.
@@ -442,28 +455,6 @@ fn cells_the_mechanics_removes_are_reported() {
         .parse()
         .unwrap();
     assert_eq!(last, 0, "the cells are gone: {summary}");
-}
-
-#[test]
-fn cells_that_turn_inside_out_stop_the_engine_instead_of_being_removed() {
-    // Bending too stiff for dt: the cell turns inside out in one step. The mechanics used to
-    // remove it for its area below min_area and the run finished (exit 0); it is a blow-up.
-    // `run` refuses this model before it starts, so the engine is driven directly.
-    let source = std::fs::read_to_string(model("stiff_bending.pm")).unwrap();
-    let file = model("stiff_bending.pm");
-    let ir = polymorph::lang::check::check_source(&source, &file, &Default::default())
-        .ir
-        .expect("the model checks");
-    let mut e = polymorph::sim::engine::Engine::new(ir, 1, true).unwrap();
-    let failure = (0..e.total_steps())
-        .find_map(|_| e.advance().err())
-        .expect("the engine stops");
-    let m = failure.to_string();
-    assert!(
-        m.contains("cell 0 (birth id 0) turned inside out in one step")
-            && m.contains("`bending_stiffness` = 1000"),
-        "{m}"
-    );
 }
 
 fn snapshot(args: &[&str]) -> Output {

@@ -135,7 +135,9 @@ rules { acceleration = vec(if cell.index == 0 { 1e16 } else { 0 }, 0) }
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{e}");
     assert!(
-        e.contains("of cell 0 (birth id 0) left the domain at step 1") && e.contains("x is"),
+        e.contains("of cell 0 (birth id ")
+            && e.contains("left the domain at step 1")
+            && e.contains("x is"),
         "{e}"
     );
     let json: serde_json::Value =
@@ -144,26 +146,30 @@ rules { acceleration = vec(if cell.index == 0 { 1e16 } else { 0 }, 0) }
 }
 
 #[test]
-fn a_cell_that_collapses_in_one_step_stops_the_run_naming_the_stiffness() {
-    // One cell, a step far too long for its bending stiffness: it turns inside out.
-    let m = model(
-        "collapse",
-        "model collapse
+fn a_cell_that_collapses_in_one_step_stops_the_engine_naming_the_stiffness() {
+    // One cell, a step far too long for its bending stiffness: it turns inside out. `run`
+    // refuses this model before it starts (check's bound on the bending's step), so the engine
+    // is driven directly, as a run whose estimate missed would be.
+    let src = "model collapse
 time { dt = 1e-4; end = 0.005; frames = 5 }
 domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }
 tissue { circle(radius: 1, vertices: 40) }
 mechanics { bending_stiffness = 1000 }
-",
-    );
-    let (o, _) = run(&m, &[]);
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(3), "{e}");
+";
+    let ir =
+        polymorph::lang::check::check_source(src, Path::new("collapse.pm"), &Default::default())
+            .ir
+            .expect("the model checks");
+    let mut e = polymorph::sim::engine::Engine::new(ir, 1, true).unwrap();
+    let failure = (0..e.total_steps())
+        .find_map(|_| e.advance().err())
+        .expect("the engine stops");
+    let m = failure.to_string();
     assert!(
-        e.contains("cell 0 (birth id 0)")
-            && e.contains("in one step at step")
-            && e.contains("`bending_stiffness` = 1000")
-            && e.contains("or use dt ="),
-        "{e}"
+        m.contains("cell 0 (birth id 0)")
+            && m.contains("in one step at step")
+            && m.contains("`bending_stiffness` = 1000"),
+        "{m}"
     );
 }
 

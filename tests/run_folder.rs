@@ -172,7 +172,18 @@ fn force_deletes_only_what_the_earlier_run_wrote() {
     std::fs::write(d.join("notes.txt"), "mine").unwrap();
     std::fs::write(d.join("cells_000099.vtp"), "mine too").unwrap();
     std::fs::write(d.join("summary.csv.tmp"), "left by a kill").unwrap();
-    let o = short_run(&d, &["--force", "--frames", "2"]);
+    let m = model("coupled.pm");
+    let o = polymorph(&[
+        "run",
+        s(&m),
+        "-o",
+        s(&d),
+        "--end",
+        "0.02",
+        "--frames",
+        "2",
+        "--force",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read_to_string(d.join("notes.txt")).unwrap(),
@@ -321,9 +332,10 @@ fn resume_says_what_it_resumes_and_that_a_finished_run_is_finished() {
             && first.contains(" of 40 at t = "),
         "{e}"
     );
-    let last = e.lines().last().unwrap();
+    // The run's summary line (the lines after it say what the run left to look at).
     assert!(
-        last.contains("resumed from frame") && last.contains("(2000 steps in all)"),
+        e.lines()
+            .any(|l| l.contains("resumed from frame") && l.contains("(2000 steps in all)")),
         "{e}"
     );
     let o = polymorph(&["run", "--resume", s(&d)]);

@@ -629,6 +629,9 @@ time   { dt = 1e-4; steps = 200; frames = 1 }
 domain { x = -3 .. 3; y = -3 .. 3; dx = 0.5 }
 tissue { hexagonal(rows: 3, cols: 3, size: 0.1, x: 0.25, y: 0.25) }
 cells { growth_rate ~ constant(0); max_area ~ constant(100) }
+// The default line tension and contractility, made for cells of radius 1, would crush cells
+// this small in a few steps (the run stops on such a collapse): the sheet is held at its size.
+mechanics { line_tension = 0; contractility = 0 }
 species u {
   diffusivity = 0.5
   initial = exp(-((x - 0.4)^2 + y^2)) + 0.2 * x

@@ -2,6 +2,7 @@
 //! and the lines that say what the run wrote, how many cells of each type it ended with, and
 //! the command that draws every frame.
 
+use super::console::sayln;
 use crate::io::render::render_first_and_last;
 use crate::sim::engine::Engine;
 use crate::sim::output::is_ours;
@@ -37,14 +38,14 @@ pub fn end_of_run(engine: &Engine, dir: &Path, how: EndOfRun) {
     let drawing = clock.elapsed();
     if how.report {
         for line in lines(engine, dir, pictures.as_deref().unwrap_or_default()) {
-            eprintln!("{line}");
+            sayln!("{line}");
         }
     }
     if let Err(e) = &pictures {
-        eprintln!("warning: the run is complete, but its pictures could not be drawn: {e}");
+        sayln!("warning: the run is complete, but its pictures could not be drawn: {e}");
     }
     if how.timings && how.pictures && !how.rendered {
-        eprintln!("  {:<10} {:>9.3} s", "pictures", drawing.as_secs_f64());
+        sayln!("  {:<10} {:>9.3} s", "pictures", drawing.as_secs_f64());
     }
 }
 

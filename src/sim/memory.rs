@@ -57,7 +57,7 @@ impl Source {
             Source::Machine => "memory available on this machine (MemAvailable)",
             Source::AddressSpace => "address space left under this process's limit (ulimit -v)",
             Source::Data => "data size left under this process's limit (ulimit -d)",
-            Source::Asked => "bytes --max-memory allows",
+            Source::Asked => "--max-memory allows",
         }
     }
 }
