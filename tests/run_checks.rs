@@ -147,14 +147,14 @@ rules { acceleration = vec(if cell.index == 0 { 1e16 } else { 0 }, 0) }
 
 #[test]
 fn a_cell_that_collapses_in_one_step_stops_the_engine_naming_the_stiffness() {
-    // One cell, a step far too long for its bending stiffness: it turns inside out. `run`
-    // refuses this model before it starts (check's bound on the bending's step), so the engine
-    // is driven directly, as a run whose estimate missed would be.
+    // Cells of radius 0.1 under the line tension and contractility made for radius 1: they are
+    // crushed, and one loses more than half its area in a step. The engine stops there, naming
+    // the force that limits the step, instead of removing the cell for its area.
     let src = "model collapse
-time { dt = 1e-4; end = 0.005; frames = 5 }
-domain { x = -5 .. 5; y = -5 .. 5; dx = 0.5 }
-tissue { circle(radius: 1, vertices: 40) }
-mechanics { bending_stiffness = 1000 }
+time { dt = 1e-4; steps = 200; frames = 1 }
+domain { x = -3 .. 3; y = -3 .. 3; dx = 0.5 }
+tissue { hexagonal(rows: 3, cols: 3, size: 0.1, x: 0.25, y: 0.25) }
+cells { growth_rate ~ constant(0); max_area ~ constant(100) }
 ";
     let ir =
         polymorph::lang::check::check_source(src, Path::new("collapse.pm"), &Default::default())
@@ -168,9 +168,10 @@ mechanics { bending_stiffness = 1000 }
     assert!(
         m.contains("cell 0 (birth id 0)")
             && m.contains("in one step at step")
-            && m.contains("`bending_stiffness` = 1000"),
+            && m.contains("`repulsion_stiffness` = 10000000"),
         "{m}"
     );
+    assert_eq!(e.counters.removals, 0, "the cell was stopped, not removed");
 }
 
 #[test]
