@@ -74,6 +74,8 @@ struct ByHand {
     m: Vec<f64>,
 }
 
+/// `2 / (1 + x^n)` with the param n = 3, as the checker lowers it: a whole exponent up to 4
+/// becomes products.
 fn hill(x: f64) -> f64 {
     2.0 / (1.0 + x * x * x)
 }

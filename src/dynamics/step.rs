@@ -98,9 +98,11 @@ impl Stepper {
         }
         sys.rates(t + h, &self.stage, &mut self.k[3]);
         let sixth = h / 6.0;
-        for (i, y) in y.iter_mut().enumerate() {
-            let k = &self.k;
-            *y += sixth * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+        let [k0, k1, k2, k3] = &self.k[..] else {
+            unreachable!("four stages")
+        };
+        for ((((y, a), b), c), d) in y.iter_mut().zip(k0).zip(k1).zip(k2).zip(k3) {
+            *y += sixth * (a + 2.0 * b + 2.0 * c + d);
         }
     }
 

@@ -96,6 +96,11 @@ pub struct CellSystem<'k> {
     rates: KernelRef<'k>,
     rates_frozen: Vec<Vec<f64>>,
     jacobian: Option<(KernelRef<'k>, Vec<Vec<f64>>)>,
+    /// The row of the rates' output for each computed slot, when no two outputs share one
+    /// (then the kernel writes into the integrator's array directly), and the rows that are
+    /// constants.
+    direct: Option<Vec<usize>>,
+    constant_rows: Vec<(usize, f64)>,
     /// States (m) and exchanges (e) per cell; n cells.
     m: usize,
     e: usize,
@@ -126,11 +131,14 @@ impl<'k> CellSystem<'k> {
                 .collect()
         };
         let rates_frozen = freeze(rates.kernel);
+        let (direct, constant_rows) = direct_rows(rates.kernel, states);
         let jacobian = kernels.get(Role::Jacobian).map(|j| {
             let f = freeze(j.kernel);
             (j, f)
         });
         CellSystem {
+            direct,
+            constant_rows,
             rates,
             rates_frozen,
             jacobian,
@@ -167,6 +175,31 @@ impl<'k> CellSystem<'k> {
     }
 }
 
+/// The row of `out` each computed slot of the rates kernel fills (outputs come as `rate.X` in
+/// state order, then `flux.X.S`), if each slot is one output's; and the constant rows.
+fn direct_rows(k: &Kernel, m: usize) -> (Option<Vec<usize>>, Vec<(usize, f64)>) {
+    let mut rows = vec![usize::MAX; k.computed.len()];
+    let mut constants = Vec::new();
+    let (mut rate, mut flux) = (0, 0);
+    let mut shared = false;
+    for (name, o) in &k.outputs {
+        let row = if name.starts_with("rate.") {
+            rate += 1;
+            rate - 1
+        } else {
+            flux += 1;
+            m + flux - 1
+        };
+        match *o {
+            Output::Slot(s) if rows[s] == usize::MAX => rows[s] = row,
+            Output::Slot(_) => shared = true,
+            Output::Const(v) => constants.push((row, v)),
+        }
+    }
+    let complete = rows.iter().all(|&r| r != usize::MAX);
+    ((complete && !shared).then_some(rows), constants)
+}
+
 /// Fills `dst` with `src`, or with `constant` where the output is a constant.
 fn put(dst: &mut [f64], src: &[f64], constant: Option<f64>) {
     match constant {
@@ -186,6 +219,21 @@ impl System for CellSystem<'_> {
     fn rates(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
         let (m, n) = (self.m, self.n);
         let args = bind(self.rates.kernel, y, t, &self.rates_frozen, n);
+        if let Some(rows) = &self.direct {
+            // Each computed slot is one row of `out`: the kernel writes there, no copy.
+            let mut chunks: Vec<Option<&mut [f64]>> = out.chunks_mut(n).map(Some).collect();
+            let mut slots: Vec<&mut [f64]> = rows
+                .iter()
+                .map(|&r| chunks[r].take().expect("one slot per row"))
+                .collect();
+            if !slots.is_empty() {
+                self.rates.run_par(&args, &mut slots, n);
+            }
+            for (row, c) in &self.constant_rows {
+                out[row * n..(row + 1) * n].fill(*c);
+            }
+            return;
+        }
         let mut flux = 0;
         // Outputs come as `rate.X` in state order, then `flux.X.S` in exchange order.
         let mut rate = 0;
