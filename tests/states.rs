@@ -544,3 +544,37 @@ proptest! {
         prop_assert_eq!(outcome(&src, true), outcome(&src, false), "{}", src);
     }
 }
+
+#[test]
+fn a_state_that_is_no_longer_a_number_stops_the_run_with_exit_3_naming_it() {
+    // u' = u^2 from 1 leaves every number at t = 1.
+    let dir = std::env::temp_dir().join(format!("pm-states-blow-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("blow.pm");
+    std::fs::write(
+        &model,
+        one_cell(3.0, 2.5e-4, "", "state u { initial = 1; rate = u * u }"),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = bin()
+        .args([
+            "run",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{e}");
+    assert!(
+        e.contains("the state `u` is inf at step")
+            && e.contains("in cell 0 (birth id 0)")
+            && e.contains("(t = 1.0"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
