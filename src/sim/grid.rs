@@ -439,7 +439,7 @@ impl NodeReactions<'_> {
     /// Records the first node of `out` (rates from `c`, the block from node `first`) whose
     /// rate is not finite where every concentration is.
     fn watch(&self, t: f64, first: usize, c: &[&[f64]], out: &[&mut [f64]]) {
-        if out.iter().all(|o| o.iter().all(|v| v.is_finite())) {
+        if out.iter().all(|o| all_finite(o)) {
             return;
         }
         let n = c.first().map_or(0, |c| c.len());
@@ -460,6 +460,22 @@ impl NodeReactions<'_> {
             }
         }
     }
+}
+
+/// Whether every value is finite: x * 0 is 0 for a finite x and NaN otherwise, summed in four
+/// lanes that the compiler vectorizes (the check runs on every reaction evaluation of every
+/// node, so it must cost next to nothing).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    let tail: f64 = rest.iter().map(|x| x * 0.0).sum();
+    (acc[0] + acc[1] + acc[2] + acc[3] + tail) == 0.0
 }
 
 impl Reactions for NodeReactions<'_> {
