@@ -5,7 +5,7 @@
 // and divide (daughters inherit their mother's memory).
 model signal_memory
 
-param T = 12
+param T = 6
 param threshold = 1.5
 
 time   { dt = 1e-4; end = T; frames = 60 }
