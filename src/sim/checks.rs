@@ -5,6 +5,7 @@
 
 use super::error::{Failure, StepAdvice, VertexQuantity};
 use crate::ir::model::Domain;
+use crate::mechanics::stability::{Stiffnesses, step_bounds};
 use crate::mechanics::step::Collapse;
 use crate::mechanics::{MechParams, Tissue};
 use rayon::prelude::*;
@@ -130,35 +131,32 @@ pub struct CellStiffness {
 }
 
 /// The failure of a cell that collapsed in a step of `dt`, with the force that limits that
-/// step most. Each force's stiffness per unit vertex mass, w^2, is estimated at the smallest
-/// edge remeshing keeps (lmin) and the perimeter of a circle of the cell's area; the step it
-/// allows is 2 / w (semi-implicit Euler), and 2 / damping for the damping.
+/// step most: the bounds `check` gives ([`step_bounds`]), for this cell's stiffnesses and the
+/// perimeter of a circle of its area, and 2 / damping for the damping alone.
 pub fn collapse(c: &Collapse, k: &CellStiffness, params: &MechParams, dt: f64) -> Failure {
-    let l = params.lmin.max(1e-12);
-    let perimeter = 2.0 * (std::f64::consts::PI * c.before.max(0.0)).sqrt();
-    let terms = [
-        (
-            "area_stiffness",
-            k.area_stiffness,
-            k.area_stiffness * perimeter * l,
-        ),
-        ("line_tension", k.line_tension, 4.0 * k.line_tension / l),
-        ("contractility", k.contractility, 8.0 * k.contractility / l),
-        (
-            "bending_stiffness",
-            k.bending_stiffness,
-            64.0 * k.bending_stiffness / (l * l * l),
-        ),
-        ("repulsion_stiffness", params.kr, 4.0 * params.kr),
-        ("wall_stiffness", params.kd, 4.0 * params.kd),
-    ];
-    let (mut term, mut value, mut dt_limit) = ("damping", params.cv, 2.0 / params.cv.abs());
-    for (name, v, w2) in terms {
-        let limit = 2.0 / w2.abs().sqrt();
-        if limit < dt_limit {
-            (term, value, dt_limit) = (name, v, limit);
+    let stiffnesses = Stiffnesses {
+        area: k.area_stiffness,
+        contractility: k.contractility,
+        line_tension: k.line_tension,
+        bending: k.bending_stiffness,
+        adhesion: 0.0,
+        perimeter: 2.0 * (std::f64::consts::PI * c.before.max(0.0)).sqrt(),
+    };
+    let value = |setting: &str| match setting {
+        "area_stiffness" => k.area_stiffness,
+        "line_tension" => k.line_tension,
+        "contractility" => k.contractility,
+        "bending_stiffness" => k.bending_stiffness,
+        "wall_stiffness" => params.kd,
+        _ => params.kr,
+    };
+    let (mut term, mut value_of_term, mut dt_limit) = ("damping", params.cv, 2.0 / params.cv.abs());
+    for b in step_bounds(params, &stiffnesses) {
+        if b.term != "all together" && b.dt_max < dt_limit {
+            (term, value_of_term, dt_limit) = (b.setting, value(b.setting), b.dt_max);
         }
     }
+    let value = value_of_term;
     Failure::Collapse {
         cell: c.cell,
         birth_id: c.birth_id,
